@@ -1,0 +1,35 @@
+"""formcheck: dimensional checking of precast concrete panel formwork from one overhead camera.
+
+The public Python API is :func:`inspect`; see ``docs/api.md``. Heavy modules (OpenCV,
+SciPy) are imported only when a function needs them, so ``import formcheck`` is cheap.
+"""
+
+from __future__ import annotations
+
+__version__ = "0.1.0"
+
+__all__ = ["__version__", "inspect"]
+
+
+def inspect(image, design, camera, **options):
+    """Measure a formwork in an image against its design.
+
+    Parameters
+    ----------
+    image : str, Path or ndarray
+        Image file, or an image array (H, W) grey or (H, W, 3) BGR, uint8.
+    design : str, Path, dict or Design
+        Design file, its parsed JSON, or a :class:`formcheck.design.Design`.
+    camera : str, Path or Camera
+        Camera file (OpenCV YAML) or a :class:`formcheck.camera.Camera`.
+    **options
+        See :func:`formcheck.pipeline.inspect`.
+
+    Returns
+    -------
+    formcheck.report.InspectionResult
+        Its ``to_dict()`` is exactly the JSON that ``formcheck inspect --json`` writes.
+    """
+    from .pipeline import inspect as _inspect
+
+    return _inspect(image, design, camera, **options)

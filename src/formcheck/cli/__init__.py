@@ -1,0 +1,81 @@
+"""The ``formcheck`` command line.
+
+Commands live one per module in this package and are imported only when called, so that
+``--help`` and start-up stay fast. Errors derived from :class:`formcheck.errors.FormcheckError`
+are turned into a one-line message and their exit code here, once (:func:`run_guarded`).
+"""
+
+from __future__ import annotations
+
+import importlib
+import sys
+
+import click
+
+from .. import __version__
+
+__all__ = ["main", "cli", "run_guarded"]
+
+#: command name -> (module, attribute, one-line help)
+COMMANDS = {
+    "demo": ("formcheck.cli.demo", "demo", "Generate a scene, inspect it, write overlay and report."),
+    "inspect": ("formcheck.cli.inspect", "inspect", "Measure a formwork in an image against its design."),
+    "synth": ("formcheck.cli.synth", "synth", "Render a synthetic pallet scene with known deviations."),
+    "validate": ("formcheck.cli.validate", "validate", "Run the paper's quantitative protocol (Table 1)."),
+    "calibrate": ("formcheck.cli.calibrate", "calibrate", "Calibrate intrinsics from ChArUco/chessboard images."),
+    "board": ("formcheck.cli.calibrate", "board", "Write a printable calibration board image."),
+    "register": ("formcheck.cli.register", "register", "Estimate the camera pose from table markers."),
+    "plan": ("formcheck.cli.plan", "plan", "Plan a camera setup: GSD, field of view, parallax, uncertainty."),
+}
+
+
+class LazyGroup(click.Group):
+    def list_commands(self, ctx):
+        return list(COMMANDS)
+
+    def get_command(self, ctx, name):
+        if name not in COMMANDS:
+            return None
+        mod, attr, _ = COMMANDS[name]
+        try:
+            return getattr(importlib.import_module(mod), attr)
+        except (ImportError, AttributeError):
+            return None
+
+    def format_commands(self, ctx, formatter):
+        rows = [(name, COMMANDS[name][2]) for name in COMMANDS if self.get_command(ctx, name) is not None]
+        with formatter.section("Commands"):
+            formatter.write_dl(rows)
+
+
+@click.group(cls=LazyGroup, context_settings={"help_option_names": ["-h", "--help"], "max_content_width": 100})
+@click.version_option(__version__, prog_name="formcheck")
+def cli():
+    """formcheck: check precast formwork dimensions from one overhead camera.
+
+    Lengths are in millimetres, angles in degrees, image positions in pixels.
+    Exit codes: 0 pass, 1 fail (out of tolerance), 2 bad input or usage,
+    3 inconclusive (could not be measured reliably).
+    """
+
+
+def run_guarded(fn, *args, **kwargs):
+    """Call ``fn``; turn formcheck errors into a one-line message and their exit code."""
+    from ..errors import FormcheckError
+
+    try:
+        return fn(*args, **kwargs)
+    except FormcheckError as exc:
+        click.echo(f"formcheck: error: {exc}", err=True)
+        sys.exit(exc.exit_code)
+    except KeyboardInterrupt:
+        click.echo("formcheck: interrupted", err=True)
+        sys.exit(130)
+    except MemoryError:
+        click.echo("formcheck: error: out of memory (image too large?)", err=True)
+        sys.exit(2)
+
+
+def main(argv=None):
+    """Entry point of the ``formcheck`` script."""
+    return cli.main(args=argv, prog_name="formcheck")
