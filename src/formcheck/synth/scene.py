@@ -116,25 +116,32 @@ def _offset_corners(corners, dist_mm) -> np.ndarray:
 
 
 def scene_faces(corners: dict[str, np.ndarray], design: Design, camera: Camera, profile_width_mm: float = 60.0,
-                shades: dict | None = None, overlap_mm: float = 3.0) -> list[Face]:
-    """The visible-side faces of the formwork, in drawing order (far first).
+                shades: dict | None = None) -> list[Face]:
+    """The faces of the formwork that face the camera, in drawing order (far first).
 
     The outline gets four mitred profiles of height ``design.thickness_mm`` and width
     ``profile_width_mm`` outside the true outline; each opening a solid box-out inside its
-    true contour. Vertical faces reach ``overlap_mm`` above the top so that the top face
-    covers their shared edge exactly (no background bleeds into it).
+    true contour. Every visible vertical face is extended upward in its own plane so far that,
+    in the image, it reaches about half the top face's width under the top face (which is drawn
+    after it and covers the extension): along their shared edge the top face then blends with the
+    vertical face alone, and the edge lies exactly at its projection.
     """
     sh = {"top": 205.0, "inner": 85.0, "outer": 95.0, "box_top": 190.0, "box_side": 80.0}
     sh.update(shades or {})
     t = design.thickness_mm
     C = camera.centre_table_mm
+    Hc = -C[2]
     verticals, tops = [], []
 
-    def vertical(a, b, front2, shade, kind):
-        v = np.array([[a[0], a[1], 0.0], [b[0], b[1], 0.0], [b[0], b[1], -t - overlap_mm], [a[0], a[1], -t - overlap_mm]])
+    def vertical(a, b, front2, shade, kind, cover_mm):
         front = np.array([front2[0], front2[1], 0.0])
-        if (C - v[0]) @ front > 0:
-            verticals.append(Face(v, shade, front, kind))
+        if (C - np.array([a[0], a[1], 0.0])) @ front <= 0:
+            return
+        r = max(np.linalg.norm(C[:2] - a), np.linalg.norm(C[:2] - b))
+        w = 0.5 * cover_mm
+        e = min(0.5 * (Hc - t), w * (Hc - t) / (r + w))
+        v = np.array([[a[0], a[1], 0.0], [b[0], b[1], 0.0], [b[0], b[1], -t - e], [a[0], a[1], -t - e]])
+        verticals.append(Face(v, shade, front, kind))
 
     inner = corners["outline"]
     outer = _offset_corners(inner, profile_width_mm)
@@ -142,15 +149,16 @@ def scene_faces(corners: dict[str, np.ndarray], design: Design, camera: Camera, 
     _, _, n = contour_sides(inner)
     for i in range(4):
         j = (i + 1) % 4
-        vertical(inner[i], inner[j], -n[i], sh["inner"], "profile_inner")
-        vertical(outer[i], outer[j], n[i], sh["outer"], "profile_outer")
+        vertical(inner[i], inner[j], -n[i], sh["inner"], "profile_inner", profile_width_mm)
+        vertical(outer[i], outer[j], n[i], sh["outer"], "profile_outer", profile_width_mm)
         top = np.array([inner[i], inner[j], outer[j], outer[i]])
         tops.append(Face(np.column_stack([top, np.full(4, -t)]), sh["top"], up, "profile_top", {"side": i}))
     for o in design.openings:
         c = corners[o.id]
         _, _, no = contour_sides(c)
+        size = float(min(np.linalg.norm(c[1] - c[0]), np.linalg.norm(c[3] - c[0])))
         for i in range(4):
-            vertical(c[i], c[(i + 1) % 4], no[i], sh["box_side"], "box_side")
+            vertical(c[i], c[(i + 1) % 4], no[i], sh["box_side"], "box_side", size)
         tops.append(Face(np.column_stack([c, np.full(4, -t)]), sh["box_top"], up, "box_top", {"opening": o.id}))
     # far vertical faces first: sort by distance from the camera
     verticals.sort(key=lambda f: -np.linalg.norm(f.vertices_mm.mean(axis=0) - C))

@@ -1,0 +1,490 @@
+"""Model-guided sub-pixel edge measurement (formcheck's default detector).
+
+How it works (``docs/detector.md`` explains the choices):
+
+1. **Bands.** For every side of every contour, the design and the camera model predict where
+   the side's inner top edge (z = -thickness) must appear. The image is sampled through the
+   camera model (lens distortion included) on a grid of table points ``A + u·d + v·m`` on the
+   plane z = -thickness, ``u`` along the side, ``v`` across it toward the formwork: the band
+   is a rectified strip in table millimetres, so a found edge position is already a table
+   coordinate.
+2. **Coarse search** (the panel may stand centimetres off its design position, a side may be
+   rotated by a few degrees): in a wide band (±``coarse_search_mm``) a Radon-like search over
+   angle and offset scores each candidate straight edge by the 60th percentile of the
+   polarity-signed gradient along it (a line seen over 40 % of the side scores; blobs do not).
+   A candidate must pass the *profile test*: beyond it, toward the formwork, the image must stay
+   at the new level for ``strip_mm`` (the profile's top face), which rejects painted plotter
+   lines, rebar and other thin stripes. The strongest passing candidate wins.
+3. **Polarity.** With ``polarity="auto"`` both polarities are tried; the one whose coarse
+   outline is most consistent with the design (smallest |width| + |height| deviation, which a
+   placement error does not affect) is kept. The wrong polarity locks onto the profile's outer
+   edge or the bottom of its inner face and gives tens of millimetres of size error.
+4. **Fine measurement**: one profile per image pixel along the side, sampled every half pixel
+   in a narrow window around the coarse line; the polarity-signed derivative's peak, refined by
+   a parabola, is the edge point.
+5. **Robust fit**: a Tukey-weighted line fit rejects what crosses the band (rebar ends,
+   magnets, stains, shadow borders, an occluder's edge); the inliers' residuals give the line's
+   covariance (inflated for the residuals' correlation along the side), its RMS, and the
+   straightness (largest deviation of the smoothed edge from the line).
+6. Corners are the intersections of adjacent lines (:func:`formcheck.detect.lines_to_corners`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+from ..camera import Camera
+from ..design import Contour, Design, contour_sides
+from ..deviation import deviation_vector
+from ..project import edge_height_mm, to_3d
+from . import ContourMeasurement, Detection, SideStats, lines_to_corners
+
+__all__ = ["detect", "GuidedParams"]
+
+
+@dataclass(frozen=True)
+class GuidedParams:
+    """Parameters of the guided detector (lengths in mm on the plane of the measured edge).
+
+    Attributes
+    ----------
+    polarity : str
+        ``"auto"``, ``"rising"`` (formwork brighter than the concrete side) or ``"falling"``.
+    coarse_search_mm : float
+        Half-width of the coarse search band around each predicted side.
+    max_angle_deg : float
+        Largest rotation of a side searched for.
+    strip_mm : float
+        Width beyond an edge that must look like the profile's top face.
+    min_contrast : float
+        Smallest edge step accepted, grey levels.
+    fine_halfwidth_mm : float or None
+        Half-width of the fine window; None: from the coarse step.
+    end_margin_mm : float
+        Length left out at each end of a side (where the adjacent profile crosses the band).
+    min_fraction_seen : float
+        A side seen over less than this fraction of its length is not measured.
+    min_points : int
+    corner_reach : float
+        A corner counts as seen when edge points reach within this fraction of the side
+        length of it on both adjacent sides.
+    max_rms_px : float
+        Residual RMS above this many pixels: the edge is not a clean formwork edge.
+    """
+
+    polarity: str = "auto"
+    coarse_search_mm: float = 80.0
+    max_angle_deg: float = 2.5
+    strip_mm: float = 15.0
+    min_contrast: float = 12.0
+    fine_halfwidth_mm: float | None = None
+    end_margin_mm: float = 20.0
+    min_fraction_seen: float = 0.4
+    min_points: int = 30
+    corner_reach: float = 0.12
+    max_rms_px: float = 0.75
+
+
+@dataclass(frozen=True)
+class _Band:
+    start: np.ndarray  # (2,) table mm
+    d: np.ndarray  # (2,) unit direction along the side
+    m: np.ndarray  # (2,) unit normal toward the formwork
+    length: float
+
+
+def _bands(contour: Contour) -> list[_Band]:
+    c, d, n = contour_sides(contour.corners_mm)
+    m = -n if contour.is_opening else n
+    L = contour.side_lengths_mm
+    return [_Band(c[i], d[i], m[i], float(L[i])) for i in range(4)]
+
+
+def _sample(gray: np.ndarray, px_x: np.ndarray, px_y: np.ndarray) -> np.ndarray:
+    """Bilinear samples of ``gray`` at float pixel positions (same shapes), NaN outside."""
+    H, W = gray.shape
+    x0 = int(max(0, np.floor(np.nanmin(px_x)) - 2))
+    y0 = int(max(0, np.floor(np.nanmin(px_y)) - 2))
+    x1 = int(min(W, np.ceil(np.nanmax(px_x)) + 3))
+    y1 = int(min(H, np.ceil(np.nanmax(px_y)) + 3))
+    out = np.full(px_x.shape, np.nan, np.float32)
+    if x1 - x0 < 2 or y1 - y0 < 2:
+        return out
+    crop = gray[y0:y1, x0:x1].astype(np.float32)
+    mx = (px_x - x0).astype(np.float32)
+    my = (px_y - y0).astype(np.float32)
+    s = cv2.remap(crop, mx, my, cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT, borderValue=np.nan)
+    inside = (px_x >= 0) & (px_x <= W - 1) & (px_y >= 0) & (px_y <= H - 1)
+    out[inside] = s[inside]
+    return out
+
+
+def _band_pixels(camera: Camera, band: _Band, z: float, u, v):
+    """Pixel positions of the band grid (len(v), len(u)), exact at every node."""
+    U, V = np.meshgrid(u, v)
+    pts = band.start + U.ravel()[:, None] * band.d + V.ravel()[:, None] * band.m
+    px = camera.project(to_3d(pts, z))
+    return px[:, 0].reshape(U.shape), px[:, 1].reshape(U.shape)
+
+
+def _profile_along(B: np.ndarray, row: float, slope_rows: np.ndarray, offs: np.ndarray) -> np.ndarray:
+    """Median over columns of B along a line (row + offs + slope_rows[k]) for each offset. Shape (len(offs),)."""
+    Nr0, Nu = B.shape
+    idx = row + offs[:, None] + slope_rows[None, :]
+    i0 = np.floor(idx).astype(int)
+    f = idx - i0
+    valid = (i0 >= 0) & (i0 + 1 < Nr0)
+    i0c = np.clip(i0, 0, Nr0 - 2)
+    cols = np.arange(Nu)[None, :]
+    val = B[i0c, cols] * (1 - f) + B[i0c + 1, cols] * f
+    val = np.where(valid, val, np.nan)
+    if np.any(np.all(~valid, axis=1)):
+        return np.full(len(offs), np.nan)
+    with np.errstate(all="ignore"):
+        import warnings
+
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)
+            return np.nanmedian(val, axis=1)
+
+
+@dataclass(frozen=True)
+class _Coarse:
+    v0: float  # edge offset at the band's u_c, mm
+    slope: float  # tan(angle)
+    u_c: float
+    support: float  # fraction of columns on the line
+    step: float  # grey-level step across the edge
+
+
+def _column_peaks(G: np.ndarray, thr: float, k: int = 6):
+    """Up to k local maxima per column of G above thr: (row (float, parabola-refined), col, value)."""
+    Gm, G0, Gp = G[:-2], G[1:-1], G[2:]
+    is_max = (G0 > Gm) & (G0 >= Gp) & (G0 > thr)
+    r, c = np.nonzero(is_max)
+    if len(r) == 0:
+        return np.zeros(0), np.zeros(0, int), np.zeros(0)
+    val = G0[r, c]
+    # keep the k strongest per column
+    order = np.lexsort((-val, c))
+    r, c, val = r[order], c[order], val[order]
+    first = np.r_[0, np.nonzero(np.diff(c))[0] + 1]
+    rank = np.arange(len(c)) - np.repeat(first, np.diff(np.r_[first, len(c)]))
+    keep = rank < k
+    r, c, val = r[keep], c[keep], val[keep]
+    a, b, cc = Gm[r, c], G0[r, c], Gp[r, c]
+    den = a - 2 * b + cc
+    off = np.where(den < 0, 0.5 * (a - cc) / np.where(den < 0, den, -1), 0.0)
+    return r + 1 + np.clip(off, -0.5, 0.5), c, val
+
+
+def _coarse_side(gray, camera, band: _Band, z, gsd, p: GuidedParams):
+    """Coarse candidate line of one side for each polarity: ({+1: _Coarse|None, -1: ...}, reason)."""
+    V = p.coarse_search_mm
+    dv = max(1.0, 0.9 * gsd)
+    margin = min(V, 0.25 * band.length)
+    Nu = int(np.clip((band.length - 2 * margin) / 5.0, 20, 300))
+    u = np.linspace(margin, band.length - margin, Nu)
+    pad = p.strip_mm + 5
+    v = np.arange(-V - pad, V + pad + dv / 2, dv)
+    px, py = _band_pixels(camera, band, z, u, v)
+    B = _sample(gray, px, py)
+    if np.all(np.isnan(B)):
+        return {1: None, -1: None}, "outside the image"
+    B = np.where(np.isnan(B), np.nanmedian(B), B).astype(np.float64)
+    G = np.diff(B, axis=0)  # grey levels per dv, located at v[:-1] + dv/2
+    u_c = float(np.mean(u))
+    du_range = max(u[-1] - u[0], 1.0)
+    ang_step = np.degrees(np.arctan(dv / du_range))
+    angles = np.arange(-p.max_angle_deg, p.max_angle_deg + ang_step / 2, ang_step)
+    slopes = np.tan(np.radians(angles))
+    strip_rows = int(round(p.strip_mm / dv))
+    gap = int(np.ceil(3.0 / dv))
+    offs = np.arange(-strip_rows - 1, strip_rows + 2, dtype=float)
+    out = {}
+    for s in (1, -1):
+        rr, cc, val = _column_peaks(s * G, 0.25 * p.min_contrast * min(1.0, dv / max(gsd, 1e-9)))
+        out[s] = None
+        if len(rr) < 0.3 * Nu:
+            continue
+        v_pt = v[0] + dv / 2 + rr * dv
+        uu = u[cc] - u_c
+        # Hough vote: offset at u_c for every angle
+        off = v_pt[None, :] - uu[None, :] * slopes[:, None]  # (n_ang, n_pts)
+        bins = np.floor((off + V) / dv).astype(int)
+        okb = (bins >= 0) & (bins < int(2 * V / dv) + 1)
+        nb = int(2 * V / dv) + 2
+        acc = np.zeros((len(slopes), nb))
+        ja = np.repeat(np.arange(len(slopes))[:, None], len(rr), axis=1)
+        np.add.at(acc, (ja[okb], bins[okb]), 1.0)
+        acc = acc[:, :-1] + acc[:, 1:]  # a line may straddle two bins
+        for _ in range(6):
+            j, b = np.unravel_index(int(np.argmax(acc)), acc.shape)
+            votes = acc[j, b]
+            if votes < p.min_fraction_seen * 0.8 * Nu:
+                break
+            v0 = -V + (b + 1) * dv
+            # refine with the points near this line
+            near = np.abs(v_pt - (v0 + uu * slopes[j])) < 1.5 * dv
+            if near.sum() >= 3:
+                A_ = np.column_stack([np.ones(near.sum()), uu[near]])
+                (v0r, sl), *_ = np.linalg.lstsq(A_, v_pt[near], rcond=None)
+            else:
+                v0r, sl = v0, slopes[j]
+            lo = max(0, b - gap - 1)
+            acc[:, lo:b + gap + 2] = -1
+            # profile test: beyond the edge, the profile's top face for strip_mm
+            row = (v0r - v[0]) / dv
+            prof = _profile_along(B, row, (u - u_c) * sl / dv, offs)
+            if np.any(np.isnan(prof)):
+                continue
+            inner = prof[: strip_rows + 1 - gap]
+            outer = prof[strip_rows + 1 + gap:]
+            lvl_in = float(np.median(inner))
+            step = s * (float(np.median(outer)) - lvl_in)
+            worst = s * (float(np.percentile(outer, 10)) - lvl_in)
+            if step >= p.min_contrast and worst >= 0.6 * step:
+                out[s] = _Coarse(float(v0r), float(sl), u_c, float(votes / Nu), step)
+                break
+    return out, None
+
+
+def _fine_side(gray, camera, band: _Band, z, gsd, coarse: _Coarse, s: int, p: GuidedParams):
+    """Sub-pixel edge points along one side: u (mm), v (mm) and the mask of columns that have one.
+
+    The image is smoothed (Gaussian, σ = 1 px) and differentiated in the pixel domain; the
+    directional derivative across the edge is sampled every half pixel along a window around
+    the coarse line, and its peak is refined by a parabola through the log of the three samples
+    around it (exact for a Gaussian-blurred step).
+    """
+    h = p.fine_halfwidth_mm or max(3.0, 2.5 * max(1.0, 0.9 * gsd) + 1.0)
+    du = max(gsd, 0.25)
+    n_u = int(np.clip((band.length - 2 * p.end_margin_mm) / du, 10, 6000))
+    u = np.linspace(p.end_margin_mm, band.length - p.end_margin_mm, n_u)
+    vc = coarse.v0 + (u - coarse.u_c) * coarse.slope
+    step_mm = gsd  # one pixel: the log-parabola needs well-spread samples
+    n_v = int(np.ceil(2 * h / step_mm)) + 1
+    t = np.linspace(-h, h, n_v)
+    # exact projection of the window ends; the map is linear to far below 1e-3 px over a few mm
+    ends = np.concatenate([band.start + u[:, None] * band.d + (vc[:, None] + e) * band.m for e in (-h, h)])
+    pe = camera.project(to_3d(ends, z)).reshape(2, n_u, 2)
+    w = ((t + h) / (2 * h))[None, :, None]
+    pix = pe[0][:, None, :] * (1 - w) + pe[1][:, None, :] * w  # (n_u, n_v, 2)
+    nrm = pe[1] - pe[0]
+    nrm /= np.linalg.norm(nrm, axis=1, keepdims=True)
+    gx, gy, ok_px = _sample_gradient(gray, pix[..., 0], pix[..., 1])
+    g = s * (gx * nrm[:, None, 0] + gy * nrm[:, None, 1])  # grey levels per px, toward the formwork
+    good_col = np.all(ok_px, axis=1)
+    g = np.nan_to_num(g)
+    k = np.argmax(g, axis=1)
+    rows = np.arange(n_u)
+    gmax = g[rows, k]
+    interior = (k > 0) & (k < n_v - 1)
+    kk = np.clip(k, 1, n_v - 2)
+    gm, g0, gp = g[rows, kk - 1], g[rows, kk], g[rows, kk + 1]
+    pos = (gm > 0) & (gp > 0) & (g0 > 0)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        lm, l0, lp = np.log(np.where(pos, gm, 1)), np.log(np.where(pos, g0, 1)), np.log(np.where(pos, gp, 1))
+        den_log = lm - 2 * l0 + lp
+        den = gm - 2 * g0 + gp
+        off = np.where(pos & (den_log < 0), 0.5 * (lm - lp) / np.where(den_log < 0, den_log, -1),
+                       np.where(den < 0, 0.5 * (gm - gp) / np.where(den < 0, den, -1), 0.0))
+    off = np.clip(off, -0.5, 0.5)
+    t_edge = t[0] + (kk + off) * (t[1] - t[0])
+    # contrast gate: a real step of the expected sign (peak gradient of a blurred step ~ step / 3 px)
+    med = np.median(gmax[good_col & interior]) if np.any(good_col & interior) else 0.0
+    ok = good_col & interior & (gmax >= max(p.min_contrast / 6.0, 0.35 * med))
+    return u, vc + t_edge, ok
+
+
+def _sample_gradient(gray, px_x, px_y, sigma_px: float = 1.0):
+    """Image gradient (per pixel) of the Gaussian-smoothed image, bilinearly sampled at float positions."""
+    H, W = gray.shape
+    pad = int(np.ceil(3 * sigma_px)) + 3
+    x0 = int(max(0, np.floor(px_x.min()) - pad))
+    y0 = int(max(0, np.floor(px_y.min()) - pad))
+    x1 = int(min(W, np.ceil(px_x.max()) + pad + 1))
+    y1 = int(min(H, np.ceil(px_y.max()) + pad + 1))
+    inside = (px_x >= 0) & (px_x <= W - 1) & (px_y >= 0) & (px_y <= H - 1)
+    if x1 - x0 < 3 or y1 - y0 < 3:
+        z = np.zeros(px_x.shape, np.float32)
+        return z, z, np.zeros(px_x.shape, bool)
+    crop = gray[y0:y1, x0:x1].astype(np.float32)
+    sm = cv2.GaussianBlur(crop, (0, 0), sigma_px)
+    gx = cv2.Sobel(sm, cv2.CV_32F, 1, 0, ksize=1, scale=0.5)  # central difference
+    gy = cv2.Sobel(sm, cv2.CV_32F, 0, 1, ksize=1, scale=0.5)
+    mx = (px_x - x0).astype(np.float32)
+    my = (px_y - y0).astype(np.float32)
+    # cubic: bilinear interpolation would put every peak on a pixel node (pixel locking)
+    sx = cv2.remap(gx, mx, my, cv2.INTER_CUBIC, borderMode=cv2.BORDER_REPLICATE)
+    sy = cv2.remap(gy, mx, my, cv2.INTER_CUBIC, borderMode=cv2.BORDER_REPLICATE)
+    return sx, sy, inside
+
+
+def _robust_line(u, v, ok, gsd):
+    """Tukey IRLS fit of v = a + b·u on ok points; returns dict or None."""
+    uu, vv = u[ok], v[ok]
+    if len(uu) < 5:
+        return None
+    X = np.column_stack([np.ones_like(uu), uu])
+    w = np.ones_like(uu)
+    floor = 0.05 * gsd
+    for _ in range(12):
+        W = np.sqrt(w)
+        beta, *_ = np.linalg.lstsq(X * W[:, None], vv * W, rcond=None)
+        r = vv - X @ beta
+        sig = max(1.4826 * np.median(np.abs(r[w > 0] - np.median(r[w > 0]))) if np.any(w > 0) else floor, floor)
+        c = 4.685 * sig
+        w = np.where(np.abs(r) < c, (1 - (r / c) ** 2) ** 2, 0.0)
+    inl = np.abs(r) < max(3.0 * sig, 0.25 * gsd)
+    if inl.sum() < 5:
+        return None
+    Xi = X[inl]
+    beta, *_ = np.linalg.lstsq(Xi, vv[inl], rcond=None)
+    r_in = vv[inl] - Xi @ beta
+    dof = max(inl.sum() - 2, 1)
+    s2 = float(r_in @ r_in / dof)
+    # correlation of neighbouring residuals along the side inflates the variance
+    if len(r_in) > 10 and np.var(r_in) > 0:
+        rho = float(np.corrcoef(r_in[:-1], r_in[1:])[0, 1])
+        rho = float(np.clip(rho if np.isfinite(rho) else 0.0, 0.0, 0.95))
+    else:
+        rho = 0.0
+    infl = (1 + rho) / (1 - rho)
+    cov = s2 * infl * np.linalg.inv(Xi.T @ Xi)
+    # straightness: residuals smoothed over ~50 mm, largest excursion
+    ui = uu[inl]
+    full_r = v - (beta[0] + beta[1] * u)
+    win = max(int(round(50.0 / max(np.median(np.diff(ui)) if len(ui) > 1 else 1.0, 1e-6))), 1)
+    sm = np.convolve(r_in, np.ones(win) / win, mode="valid") if len(r_in) >= win else np.array([np.mean(r_in)])
+    idx_ok = np.nonzero(ok)[0][inl]
+    return {"beta": beta, "cov": cov, "rms": float(np.sqrt(np.mean(r_in**2))), "straight": float(np.max(np.abs(sm))),
+            "inliers": idx_ok, "n": int(inl.sum()), "rho": rho, "resid": full_r}
+
+
+def detect(gray: np.ndarray, camera: Camera, design: Design, **params) -> Detection:
+    """Measure every contour of the design with guided edge measurement.
+
+    Parameters
+    ----------
+    gray : ndarray, shape (H, W), uint8
+        The original image (not undistorted: the camera model handles distortion).
+    camera : Camera
+        Posed camera for this image.
+    design : Design
+    **params
+        Fields of :class:`GuidedParams`.
+
+    Returns
+    -------
+    Detection
+    """
+    p = GuidedParams(**params)
+    if p.polarity not in ("auto", "rising", "falling"):
+        from ..errors import InputError
+
+        raise InputError(f"polarity must be auto, rising or falling, got {p.polarity!r}")
+    z = edge_height_mm(design)
+    centre = design.outline.corners_mm.mean(axis=0)
+    gsd = camera.gsd_mm([centre[0], centre[1], z])
+    diag: dict = {"gsd_mm": gsd}
+
+    # ---- coarse search on every side of every contour
+    coarse: dict[str, list] = {}
+    for c in design.contours:
+        coarse[c.id] = []
+        for band in _bands(c):
+            res, why = _coarse_side(gray, camera, band, z, gsd, p)
+            coarse[c.id].append(res)
+
+    # ---- polarity
+    if p.polarity == "auto":
+        costs = {}
+        for s in (1, -1):
+            found = [r[s] for r in coarse["outline"]]
+            if any(f is None for f in found):
+                costs[s] = np.inf
+                continue
+            x = np.array([[f.v0 - f.slope * f.u_c, f.slope] for f in found]).ravel()
+            ref = _ref(design.outline)
+            corners = lines_to_corners(x, *ref)
+            dv_ = deviation_vector(corners, design.outline.corners_mm)
+            costs[s] = abs(dv_[8]) + abs(dv_[9])
+        s = 1 if costs[1] <= costs[-1] else -1
+        diag["polarity_costs_mm"] = {"rising": float(costs[1]), "falling": float(costs[-1])}
+    else:
+        s = 1 if p.polarity == "rising" else -1
+    diag["polarity"] = "rising" if s == 1 else "falling"
+
+    contours = {}
+    names = ("top", "right", "bottom", "left")
+    n_missing_outline = sum(r[s] is None for r in coarse["outline"])
+    if n_missing_outline == 4:
+        return Detection("guided", {}, reason="panel not found: no formwork edge along any side within "
+                         f"±{p.coarse_search_mm:g} mm of the design position", diagnostics=diag)
+    for c in design.contours:
+        bands = _bands(c)
+        x = np.zeros(8)
+        cov = np.zeros((8, 8))
+        sides, pts_px, reasons, warnings = [], [], [], []
+        seen_ends = np.zeros((4, 2), bool)
+        for i, band in enumerate(bands):
+            cs = coarse[c.id][i][s]
+            if cs is None:
+                reasons.append(f"side {names[i]}: no formwork edge found within ±{p.coarse_search_mm:g} mm of its "
+                               "design position")
+                sides.append(SideStats(names[i], reason=reasons[-1]))
+                pts_px.append(np.zeros((0, 2)))
+                continue
+            u, v, ok = _fine_side(gray, camera, band, z, gsd, cs, s, p)
+            fit = _robust_line(u, v, ok, gsd)
+            if fit is None:
+                reasons.append(f"side {names[i]}: edge not found along its length")
+                sides.append(SideStats(names[i], reason=reasons[-1]))
+                pts_px.append(np.zeros((0, 2)))
+                continue
+            frac = fit["n"] / len(u)
+            stats = SideStats(names[i], fit["n"], float(frac), fit["rms"], fit["straight"])
+            inl = fit["inliers"]
+            if frac < p.min_fraction_seen or fit["n"] < p.min_points:
+                why = (f"side {names[i]}: only {100 * frac:.0f}% of its length seen "
+                       f"(needs {100 * p.min_fraction_seen:.0f}%)")
+                reasons.append(why)
+                sides.append(SideStats(**{**stats.__dict__, "reason": why}))
+            elif fit["rms"] > p.max_rms_px * gsd:
+                why = (f"side {names[i]}: edge residual {fit['rms']:.2f} mm RMS is far above the noise level "
+                       f"(limit {p.max_rms_px * gsd:.2f} mm): not a clean formwork edge")
+                reasons.append(why)
+                sides.append(SideStats(**{**stats.__dict__, "reason": why}))
+            else:
+                sides.append(stats)
+            reach = p.corner_reach * band.length + p.end_margin_mm
+            seen_ends[i, 0] = u[inl].min() <= reach
+            seen_ends[i, 1] = u[inl].max() >= band.length - reach
+            x[2 * i:2 * i + 2] = fit["beta"]
+            cov[2 * i:2 * i + 2, 2 * i:2 * i + 2] = fit["cov"]
+            P = band.start + u[inl][:, None] * band.d + v[inl][:, None] * band.m
+            pts_px.append(camera.project(to_3d(P[:: max(1, len(P) // 400)], z)))
+        # corner i joins side i-1 (its end) and side i (its start)
+        corners_seen = np.array([seen_ends[i - 1, 1] and seen_ends[i, 0] for i in range(4)])
+        label = "panel" if c.id == "outline" else f"opening {c.id}"
+        for i in np.nonzero(~corners_seen)[0]:
+            warnings.append(f"{label} corner {('TL', 'TR', 'BR', 'BL')[i]} not seen: its position is extrapolated "
+                            "from the sides")
+        if reasons:
+            contours[c.id] = ContourMeasurement(c.id, reason="; ".join(reasons), sides=tuple(sides),
+                                                corners_seen=corners_seen, edge_points_px=tuple(pts_px),
+                                                warnings=tuple(warnings))
+        else:
+            contours[c.id] = ContourMeasurement(c.id, x=x, cov_x=cov, kind="lines", ref=_ref(c), sides=tuple(sides),
+                                                corners_seen=corners_seen, edge_points_px=tuple(pts_px),
+                                                warnings=tuple(warnings))
+    return Detection("guided", contours, diagnostics=diag)
+
+
+def _ref(contour: Contour):
+    bands = _bands(contour)
+    return (np.array([b.start for b in bands]), np.array([b.d for b in bands]), np.array([b.m for b in bands]))

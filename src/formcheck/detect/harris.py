@@ -1,0 +1,111 @@
+"""The reference paper's detector: Harris corners, thresholded, non-maximum suppressed,
+refined to sub-pixel, then matched to the projected design corners (sections 3.2 - 3.4).
+
+Kept as the measurable baseline (``--detector harris``). Its uncertainty model is simple: each
+matched corner is taken as known to ``corner_sigma_px`` pixels in each axis.
+"""
+
+from __future__ import annotations
+
+import cv2
+import numpy as np
+
+from ..camera import Camera
+from ..design import Design
+from ..match import match_nearest
+from ..preprocess import equalize, roi_around, undistort
+from ..project import edge_height_mm, project_contour
+from . import ContourMeasurement, Detection
+
+__all__ = ["detect", "harris_corners"]
+
+
+def harris_corners(gray: np.ndarray, block_size: int = 5, ksize: int = 3, k: float = 0.04,
+                   rel_threshold: float = 0.01, nms_radius_px: int = 5, subpix_window_px: int = 5) -> np.ndarray:
+    """Harris corners with thresholding, non-maximum suppression and sub-pixel refinement.
+
+    Returns
+    -------
+    ndarray, shape (M, 2)
+        Corner positions in pixels of ``gray``.
+    """
+    g = np.float32(gray)
+    R = cv2.cornerHarris(g, block_size, ksize, k)
+    if not np.any(R > 0):
+        return np.zeros((0, 2))
+    thr = rel_threshold * float(R.max())
+    size = 2 * nms_radius_px + 1
+    dil = cv2.dilate(R, cv2.getStructuringElement(cv2.MORPH_RECT, (size, size)))
+    ys, xs = np.nonzero((R >= dil) & (R > thr))
+    if len(xs) == 0:
+        return np.zeros((0, 2))
+    pts = np.column_stack([xs, ys]).astype(np.float32).reshape(-1, 1, 2)
+    crit = (cv2.TERM_CRITERIA_EPS | cv2.TERM_CRITERIA_COUNT, 40, 0.001)
+    pts = cv2.cornerSubPix(gray, pts, (subpix_window_px, subpix_window_px), (-1, -1), crit)
+    return pts.reshape(-1, 2).astype(float)
+
+
+def detect(gray: np.ndarray, camera: Camera, design: Design, *, block_size: int = 5, ksize: int = 3,
+           k: float = 0.04, rel_threshold: float = 0.01, nms_radius_px: int = 5, subpix_window_px: int = 5,
+           search_radius_px: float = 25.0, corner_sigma_px: float = 0.5, clahe: bool = False,
+           roi_margin_px: float = 60.0) -> Detection:
+    """Measure the design's contours with the paper's corner method.
+
+    Parameters
+    ----------
+    gray : ndarray, shape (H, W), uint8
+    camera : Camera
+        Posed camera for this image.
+    design : Design
+    block_size, ksize, k : Harris window size, Sobel aperture and free parameter.
+    rel_threshold : float
+        Corners need a response above this fraction of the strongest.
+    nms_radius_px : int
+    subpix_window_px : int
+        Half-size of the cornerSubPix search window.
+    search_radius_px : float
+        Matching radius around each projected design corner.
+    corner_sigma_px : float
+        Assumed standard uncertainty of a matched corner, per axis.
+    clahe : bool
+        Apply local contrast correction first.
+    """
+    und, cam_u = undistort(gray, camera)
+    z = edge_height_mm(design)
+    projected = {c.id: project_contour(c, cam_u, z) for c in design.contours}
+    allp = np.concatenate(list(projected.values()))
+    x0, y0, x1, y1 = roi_around(allp, und.shape, roi_margin_px + search_radius_px)
+    crop = und[y0:y1, x0:x1]
+    if crop.size == 0:
+        return Detection("harris", {}, reason="the projected design lies outside the image")
+    if clahe:
+        crop = equalize(crop)
+    cand = harris_corners(crop, block_size, ksize, k, rel_threshold, nms_radius_px, subpix_window_px) + [x0, y0]
+    contours = {}
+    for c in design.contours:
+        proj = projected[c.id]
+        idx = match_nearest(proj, cand, search_radius_px)
+        if np.any(idx < 0):
+            missing = ", ".join(("TL", "TR", "BR", "BL")[i] for i in np.nonzero(idx < 0)[0])
+            contours[c.id] = ContourMeasurement(
+                c.id, reason=f"no Harris corner within {search_radius_px:g} px of the projected corner(s) {missing}",
+                corners_seen=idx >= 0)
+            continue
+        px = cand[idx]
+        mm = cam_u.pixel_to_table(px, z)
+        # corner covariance: corner_sigma_px through the local pixel -> table Jacobian
+        cov = np.zeros((8, 8))
+        for i in range(4):
+            J = np.zeros((2, 2))
+            for a in range(2):
+                dp = np.zeros(2)
+                dp[a] = 0.5
+                J[:, a] = (cam_u.pixel_to_table(px[i] + dp, z)[0] - cam_u.pixel_to_table(px[i] - dp, z)[0])
+            cov[2 * i:2 * i + 2, 2 * i:2 * i + 2] = corner_sigma_px**2 * J @ J.T
+        contours[c.id] = ContourMeasurement(c.id, x=mm.ravel(), cov_x=cov, kind="corners",
+                                            edge_points_px=(camera.project(np.column_stack([mm, np.full(4, z)])),))
+    cand_dist = cand
+    if np.any(camera.dist_coeffs) and len(cand):
+        # candidates back into the original (distorted) image, for the overlay
+        cand_dist = camera.project(np.column_stack([cam_u.pixel_to_table(cand, z), np.full(len(cand), z)]))
+    return Detection("harris", contours, diagnostics={"candidates_px": cand_dist, "n_candidates": int(len(cand))})

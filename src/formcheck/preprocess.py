@@ -1,0 +1,51 @@
+"""Preprocessing (the paper's section 3.2): grey conversion, undistortion, crop, contrast.
+
+The guided detector needs none of it (it samples the original image through the camera
+model, distortion included); the Harris baseline uses all of it, as the paper does.
+"""
+
+from __future__ import annotations
+
+import cv2
+import numpy as np
+
+from .camera import Camera
+
+__all__ = ["to_gray", "undistort", "roi_around", "equalize"]
+
+
+def to_gray(image: np.ndarray) -> np.ndarray:
+    """Grey uint8 image, shape (H, W), from grey or BGR(A) input."""
+    if image.ndim == 2:
+        return image if image.dtype == np.uint8 else np.clip(image, 0, 255).astype(np.uint8)
+    if image.ndim == 3 and image.shape[2] in (3, 4):
+        code = cv2.COLOR_BGR2GRAY if image.shape[2] == 3 else cv2.COLOR_BGRA2GRAY
+        return cv2.cvtColor(image.astype(np.uint8), code)
+    if image.ndim == 3 and image.shape[2] == 1:
+        return image[:, :, 0].astype(np.uint8)
+    raise ValueError(f"unsupported image shape {image.shape}")
+
+
+def undistort(gray: np.ndarray, camera: Camera) -> tuple[np.ndarray, Camera]:
+    """Remove lens distortion; returns the image and the distortion-free camera that fits it."""
+    if not np.any(camera.dist_coeffs):
+        return gray, camera
+    K = camera.camera_matrix
+    m1, m2 = cv2.initUndistortRectifyMap(K, camera.dist_coeffs, None, K, camera.image_size, cv2.CV_16SC2)
+    return cv2.remap(gray, m1, m2, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE), camera.undistorted()
+
+
+def roi_around(points_px, image_shape, margin_px: float) -> tuple[int, int, int, int]:
+    """Crop box ``(x0, y0, x1, y1)`` (exclusive ends) around points, clipped to the image."""
+    p = np.asarray(points_px, float).reshape(-1, 2)
+    H, W = image_shape[:2]
+    x0 = int(max(0, np.floor(p[:, 0].min() - margin_px)))
+    y0 = int(max(0, np.floor(p[:, 1].min() - margin_px)))
+    x1 = int(min(W, np.ceil(p[:, 0].max() + margin_px) + 1))
+    y1 = int(min(H, np.ceil(p[:, 1].max() + margin_px) + 1))
+    return x0, y0, x1, y1
+
+
+def equalize(gray: np.ndarray, clip_limit: float = 2.0, tile: int = 8) -> np.ndarray:
+    """Local contrast correction (CLAHE)."""
+    return cv2.createCLAHE(clipLimit=clip_limit, tileGridSize=(tile, tile)).apply(gray)
