@@ -73,6 +73,9 @@ class GuidedParams:
         length of it on both adjacent sides.
     max_rms_px : float
         Residual RMS above this many pixels: the edge is not a clean formwork edge.
+    systematic_px : float
+        Standard uncertainty of the edge estimator's bias (pixel locking, blur asymmetry),
+        pixels; added to each side's offset and not reduced by averaging.
     """
 
     polarity: str = "auto"
@@ -86,6 +89,7 @@ class GuidedParams:
     min_points: int = 30
     corner_reach: float = 0.12
     max_rms_px: float = 0.75
+    systematic_px: float = 0.02
 
 
 @dataclass(frozen=True)
@@ -466,6 +470,13 @@ def detect(gray: np.ndarray, camera: Camera, design: Design, **params) -> Detect
             seen_ends[i, 1] = u[inl].max() >= band.length - reach
             x[2 * i:2 * i + 2] = fit["beta"]
             cov[2 * i:2 * i + 2, 2 * i:2 * i + 2] = fit["cov"]
+            # the estimator's bias does not average out along the side: a systematic floor on the
+            # offset, applied at the side's middle (a = v(u) - b·u, so the term maps into a and b)
+            sys2 = (p.systematic_px * gsd) ** 2
+            um = 0.5 * band.length
+            Jsys = np.array([1.0, 0.0])
+            cov[2 * i:2 * i + 2, 2 * i:2 * i + 2] += sys2 * np.outer(Jsys, Jsys)
+            del um
             P = band.start + u[inl][:, None] * band.d + v[inl][:, None] * band.m
             pts_px.append(camera.project(to_3d(P[:: max(1, len(P) // 400)], z)))
         # corner i joins side i-1 (its end) and side i (its start)

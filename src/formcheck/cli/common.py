@@ -1,0 +1,79 @@
+"""Options and printing shared by the commands (an edge module: it prints)."""
+
+from __future__ import annotations
+
+import click
+
+__all__ = ["parse_params", "print_result", "force_option"]
+
+force_option = click.option("--force", is_flag=True, help="Replace existing output files.")
+
+
+def parse_params(items) -> dict:
+    """``NAME=VALUE`` pairs into a dict; values parsed as int, float, bool or str."""
+    out = {}
+    for it in items:
+        if "=" not in it:
+            raise click.UsageError(f"--param takes NAME=VALUE, got {it!r}")
+        k, v = it.split("=", 1)
+        k = k.strip().replace("-", "_")
+        lv = v.strip().lower()
+        if lv in ("true", "false"):
+            out[k] = lv == "true"
+            continue
+        for cast in (int, float):
+            try:
+                out[k] = cast(v)
+                break
+            except ValueError:
+                pass
+        else:
+            out[k] = v
+    return out
+
+
+def _fmt(x, spec="+.2f"):
+    return "-" if x is None else format(x, spec)
+
+
+def print_result(result, echo=click.echo) -> None:
+    """The per-side table and the verdict, for a terminal."""
+    rep = result.report
+    echo(f"panel {rep['panel_id']}   detector {rep['detector']}   measured edge z = {rep['measured_edge']['z_mm']:g} mm")
+    if rep.get("camera", {}).get("pose_source") == "markers":
+        cam = rep["camera"]
+        echo(f"camera pose from {len(cam.get('markers_found', []))} markers; moved "
+             f"{_fmt(cam.get('moved_mm'), '.1f')} mm / {_fmt(cam.get('moved_deg'), '.3f')} deg from the camera file")
+    if rep.get("sides"):
+        echo("")
+        echo(f"{'side':<8}{'orient. dev':>12}{'±U':>8}{'offset':>10}{'±U':>7}{'tol':>8}{'seen':>7}{'rms':>7}"
+             f"{'bow':>7}  status")
+        echo(f"{'':<8}{'[deg]':>12}{'[deg]':>8}{'[mm]':>10}{'[mm]':>7}{'[deg]':>8}{'[%]':>7}{'[mm]':>7}{'[mm]':>7}")
+        for name, e in rep["sides"].items():
+            u = e.get("uncertainty") or {}
+            tol = (e.get("tolerance") or {}).get("orientation_deg")
+            fr = e.get("fraction_seen")
+            echo(f"{name:<8}{_fmt(e.get('orientation_deviation_deg'), '+.3f'):>12}{_fmt(u.get('orientation_deg'), '.3f'):>8}"
+                 f"{_fmt(e.get('offset_mm')):>10}{_fmt(u.get('offset_mm'), '.2f'):>7}"
+                 f"{('±' + format(tol, 'g')) if tol else '-':>8}{_fmt(None if fr is None else 100 * fr, '.0f'):>7}"
+                 f"{_fmt(e.get('rms_mm'), '.2f'):>7}{_fmt(e.get('straightness_mm'), '.2f'):>7}  {e.get('status', '-')}")
+    echo("")
+    for key in ("width", "height"):
+        e = rep.get(key)
+        if e:
+            u = (e.get("uncertainty") or {}).get("U_mm")
+            echo(f"{key:<8} design {e['design_mm']:.1f} mm   deviation {_fmt(e['deviation_mm'])} ± {_fmt(u, '.2f')} mm"
+                 f"   tolerance ±{e['tolerance']['upper_mm']:g} mm   {e['status']}")
+    for d in rep.get("diagonals", []):
+        echo(f"diagonal {d['name']}: deviation {_fmt(d['deviation_mm'])} ± {_fmt(d['uncertainty']['U_mm'], '.2f')} mm")
+    for o in rep.get("openings", []):
+        if "width" in o:
+            echo(f"opening {o['id']}: width {_fmt(o['width']['deviation_mm'])}, height {_fmt(o['height']['deviation_mm'])}, "
+                 f"position x {_fmt(o['position_x']['deviation_mm'])}, y {_fmt(o['position_y']['deviation_mm'])} mm"
+                 f"   {o['status']}")
+        else:
+            echo(f"opening {o['id']}: {o['status']} ({o.get('reason')})")
+    echo("")
+    echo(f"VERDICT: {result.verdict.upper()}")
+    for r in result.reasons:
+        echo(f"  - {r}")

@@ -1,0 +1,52 @@
+"""``formcheck demo``: the main job on an embedded default scene."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import click
+
+from . import run_guarded
+from .common import force_option, print_result
+
+
+@click.command("demo")
+@click.option("--out", "outdir", default="demo-output", show_default=True, type=click.Path(file_okay=False))
+@click.option("--kind", type=click.Choice(["ideal", "realistic"]), default="realistic", show_default=True)
+@click.option("--detector", type=click.Choice(["guided", "harris"]), default="guided", show_default=True)
+@force_option
+def demo(outdir, kind, detector, force):
+    """Generate a pallet scene with known deviations, inspect it, write the overlay and report.
+
+    The scene: a 3000 x 1500 x 200 mm panel, its right side 3 mm out and rotated 0.4°,
+    its bottom side 1.5 mm in, the panel 25 mm off its design position, seen by a 5 MP
+    camera 4.5 m above the table. Exits 0 when the job ran, whatever the verdict.
+    """
+
+    def run():
+        from .. import io as fio
+        from ..overlay import draw_overlay
+        from ..pipeline import inspect as run_inspect
+        from .synth import build_scene, write_scene
+
+        realistic = {}
+        scene = build_scene(3000, 1500, 200, (0.0, 3.0, -1.5, 0.0), (0.0, 0.4, 0.0, 0.0), (25.0, -10.0, 0.2), 4500,
+                            (2592, 1944), (-0.05, 0.02, 0, 0, 0), (0.0, 0.0), kind, 7, 0.0, 0.7, 60.0, (),
+                            realistic)
+        paths = write_scene(scene, outdir, force)
+        result = run_inspect(paths["image"], paths["design"], paths["camera"], detector=detector,
+                             command="formcheck " + " ".join(sys.argv[1:]))
+        click.echo(f"scene written to {outdir}/ ({kind}); inspecting {paths['image']}\n")
+        print_result(result)
+        t = scene.truth
+        click.echo(f"\ntruth: width {t['width_deviation_mm']:+.2f} mm, height {t['height_deviation_mm']:+.2f} mm, "
+                   f"right side {t['sides']['right']['orientation_deviation_deg']:+.3f}°")
+        out = Path(outdir)
+        fio.write_json(out / "report.json", result.to_dict(), force)
+        img = fio.read_image(paths["image"], grayscale=False)
+        fio.write_image(out / "overlay.png", draw_overlay(img, result), force)
+        click.echo(f"report  {out / 'report.json'}\noverlay {out / 'overlay.png'}")
+        return 0
+
+    sys.exit(run_guarded(run))

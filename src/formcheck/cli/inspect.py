@@ -1,0 +1,80 @@
+"""``formcheck inspect``."""
+
+from __future__ import annotations
+
+import sys
+
+import click
+
+from . import run_guarded
+from .common import force_option, parse_params, print_result
+
+
+@click.command("inspect")
+@click.argument("image", type=click.Path(dir_okay=False))
+@click.option("--design", "design_path", required=True, type=click.Path(dir_okay=False),
+              help="Design file (JSON): outline and openings in table mm.")
+@click.option("--camera", "camera_path", required=True, type=click.Path(dir_okay=False),
+              help="Camera file (OpenCV YAML): intrinsics, distortion, pose (tvec in mm).")
+@click.option("--json", "json_out", type=click.Path(dir_okay=False), help="Write the result JSON here.")
+@click.option("--overlay", "overlay_out", type=click.Path(dir_okay=False), help="Write the overlay image here (PNG/JPEG).")
+@click.option("--detector", type=click.Choice(["guided", "harris"]), default="guided", show_default=True,
+              help="guided: model-guided sub-pixel edges; harris: the reference paper's corner method.")
+@click.option("--tolerances", "tol_path", type=click.Path(dir_okay=False),
+              help="Tolerance file (JSON); default: ±2 mm up to 0.5 m, ±5 mm above, openings ±5 mm, sides 1°.")
+@click.option("--markers", "markers_path", type=click.Path(dir_okay=False),
+              help="Markers file (JSON): re-estimate the camera pose from table markers in this image.")
+@click.option("--fixed-camera", is_flag=True,
+              help="With --markers: when too few markers are seen, fall back to the camera file's pose "
+                   "(default: a camera that moves makes the inspection inconclusive).")
+@click.option("-p", "--param", "params", multiple=True, metavar="NAME=VALUE",
+              help="Detector parameter, repeatable (see docs/detector.md), e.g. -p coarse_search_mm=120.")
+@click.option("-q", "--quiet", is_flag=True, help="Print the verdict line only.")
+@force_option
+def inspect(image, design_path, camera_path, json_out, overlay_out, detector, tol_path, markers_path, fixed_camera,
+            params, quiet, force):
+    """Measure the formwork in IMAGE against its design.
+
+    Prints a table per side (orientation deviation in degrees, offset in mm, expanded
+    uncertainty U with k = 2, tolerance, status) and the verdict.
+
+    Exit codes: 0 pass, 1 fail, 2 bad input or usage, 3 inconclusive.
+    """
+    code = run_guarded(_run, image, design_path, camera_path, json_out, overlay_out, detector, tol_path,
+                       markers_path, fixed_camera, params, quiet, force)
+    sys.exit(code)
+
+
+def _run(image, design_path, camera_path, json_out, overlay_out, detector, tol_path, markers_path, fixed_camera,
+         params, quiet, force):
+    from .. import io as fio
+    from ..pipeline import inspect as run_inspect
+    from ..tolerance import tolerances_from_dict
+    from ..errors import ToleranceError
+
+    inputs = [image, design_path, camera_path, tol_path, markers_path]
+    for out in (json_out, overlay_out):
+        if out:
+            fio.check_output(out, force, inputs)
+    tol = None
+    extra = {}
+    if tol_path:
+        tol = tolerances_from_dict(fio.read_json(tol_path, "tolerance file", ToleranceError))
+        extra["tolerances"] = {"path": tol_path, "sha256": fio.sha256_file(tol_path)}
+    result = run_inspect(image, design_path, camera_path, detector=detector, tolerances=tol,
+                         markers=markers_path, camera_moves=not fixed_camera, detector_params=parse_params(params),
+                         command="formcheck " + " ".join(sys.argv[1:]), extra_hashes=extra)
+    if quiet:
+        click.echo(f"{result.verdict}")
+    else:
+        print_result(result)
+    if json_out:
+        fio.write_json(json_out, result.to_dict(), force, inputs)
+    if overlay_out:
+        from ..overlay import draw_overlay
+
+        colour = fio.read_image(image, grayscale=False)
+        fio.write_image(overlay_out, draw_overlay(colour, result), force, inputs)
+    if result.verdict == "inconclusive":
+        click.echo(f"formcheck: inconclusive: {'; '.join(result.reasons) or 'see the report'}", err=True)
+    return result.exit_code

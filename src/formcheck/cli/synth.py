@@ -1,0 +1,130 @@
+"""``formcheck synth``: render a scene with known deviations."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import click
+
+from . import run_guarded
+from .common import force_option
+
+
+def _floats(text, n, name):
+    try:
+        vals = [float(x) for x in str(text).split(",")]
+    except ValueError:
+        raise click.BadParameter(f"{name}: expected {n} comma-separated numbers, got {text!r}") from None
+    if len(vals) != n:
+        raise click.BadParameter(f"{name}: expected {n} comma-separated numbers, got {len(vals)}")
+    return tuple(vals)
+
+
+def _size(text):
+    try:
+        w, h = (int(x) for x in text.lower().split("x"))
+    except ValueError:
+        raise click.BadParameter(f"image size: expected WIDTHxHEIGHT in pixels, got {text!r}") from None
+    if w < 64 or h < 64 or w * h > 60e6:
+        raise click.BadParameter("image size: between 64x64 and 60 megapixels")
+    return w, h
+
+
+def write_scene(scene, outdir, force: bool, image_format: str = "png", name: str = "scene") -> dict:
+    """Write image, camera file, design file and truth into ``outdir``; returns the paths."""
+    from .. import io as fio
+
+    out = Path(outdir)
+    if out.exists() and not out.is_dir():
+        from ..errors import OutputExistsError
+
+        raise OutputExistsError(f"output path is a file, not a folder: {out}")
+    out.mkdir(parents=True, exist_ok=True)
+    paths = {"image": out / f"{name}.{image_format}", "camera": out / "camera.yaml", "design": out / "design.json",
+             "truth": out / "truth.json"}
+    for p in paths.values():
+        fio.check_output(p, force)
+    if image_format in ("jpg", "jpeg"):
+        import cv2
+
+        ok, buf = cv2.imencode(".jpg", scene.image, [cv2.IMWRITE_JPEG_QUALITY, scene.jpeg_quality or 92])
+        fio.write_text  # keep import used
+        paths["image"].write_bytes(buf.tobytes())
+    else:
+        fio.write_image(paths["image"], scene.image, force)
+    fio.write_camera(paths["camera"], scene.camera, force)
+    fio.write_json(paths["design"], scene.design.to_dict(), force)
+    fio.write_json(paths["truth"], scene.truth, force)
+    return paths
+
+
+def build_scene(width, height, thickness, offsets, rotations, placement, camera_height, image_size, distortion,
+                tilt, kind, seed, noise, blur, profile_width, openings=(), realistic=None):
+    from ..design import Contour, rectangle_design
+    from ..synth import Deviations, SceneOptions, default_camera, generate
+
+    import numpy as np
+
+    ops = []
+    for k, (ox, oy, ow, oh) in enumerate(openings):
+        ops.append(Contour(f"O{k + 1}", np.array([[ox, oy], [ox + ow, oy], [ox + ow, oy + oh], [ox, oy + oh]], float), True))
+    design = rectangle_design(width, height, thickness, panel_id="synthetic", openings=ops)
+    from ..design import design_from_dict
+
+    design = design_from_dict(design.to_dict())  # validates openings inside the outline
+    cam = default_camera(design, image_size=image_size, height_mm=camera_height, dist=distortion, tilt_deg=tilt)
+    dev = Deviations(offsets_mm=offsets, rotations_deg=rotations, placement_mm=placement[:2],
+                     placement_deg=placement[2] if len(placement) > 2 else 0.0)
+    opts = SceneOptions(kind=kind, seed=seed, noise=noise, blur_px=blur, profile_width_mm=profile_width,
+                        realistic=realistic or {})
+    return generate(design, cam, dev, options=opts)
+
+
+@click.command("synth")
+@click.argument("outdir", type=click.Path(file_okay=False))
+@click.option("--width", default=3000.0, show_default=True, help="Panel width (x), mm.")
+@click.option("--height", default=1500.0, show_default=True, help="Panel height (y), mm.")
+@click.option("--thickness", default=200.0, show_default=True, help="Panel thickness = profile height, mm.")
+@click.option("--offsets", default="0,0,0,0", show_default=True,
+              help="Outward offset of the top,right,bottom,left sides, mm.")
+@click.option("--rotations", default="0,0,0,0", show_default=True,
+              help="Rotation of the top,right,bottom,left sides about their midpoints, degrees (+x toward +y).")
+@click.option("--placement", default="0,0,0", show_default=True, help="Panel shift dx,dy (mm) and rotation (deg) on the table.")
+@click.option("--opening", "openings", multiple=True, metavar="X,Y,W,H",
+              help="A designed opening (box-out): top-left x,y and size w,h in mm. Repeatable.")
+@click.option("--camera-height", default=4500.0, show_default=True, help="Camera centre above the table, mm.")
+@click.option("--image-size", default="2592x1944", show_default=True, help="WIDTHxHEIGHT, pixels.")
+@click.option("--distortion", default="0,0,0,0,0", show_default=True, help="OpenCV k1,k2,p1,p2,k3.")
+@click.option("--tilt", default="0,0", show_default=True, help="Camera tilt off nadir about x,y, degrees.")
+@click.option("--kind", type=click.Choice(["ideal", "realistic"]), default="ideal", show_default=True,
+              help="ideal: clean table; realistic: texture, stains, plotter lines, rebar, magnets, shadows, noise, JPEG.")
+@click.option("--profile-width", default=60.0, show_default=True, help="Width of the profiles' top face, mm.")
+@click.option("--noise", default=0.0, show_default=True, help="Extra Gaussian noise (grey levels, σ).")
+@click.option("--blur", default=0.6, show_default=True, help="Optical blur σ, pixels.")
+@click.option("--seed", default=0, show_default=True, help="Random seed.")
+@click.option("--format", "image_format", type=click.Choice(["png", "jpg"]), default="png", show_default=True)
+@force_option
+def synth(outdir, width, height, thickness, offsets, rotations, placement, openings, camera_height, image_size,
+          distortion, tilt, kind, profile_width, noise, blur, seed, image_format, force):
+    """Render a synthetic pallet scene with known deviations into OUTDIR.
+
+    Writes scene.png (or .jpg), camera.yaml, design.json and truth.json (the true corners
+    and the true deviations by the definitions in docs/conventions.md).
+    """
+    ops = [_floats(o, 4, "--opening") for o in openings]
+    dist = tuple(float(x) for x in distortion.split(","))
+    pl = tuple(float(x) for x in placement.split(","))
+
+    def run():
+        scene = build_scene(width, height, thickness, _floats(offsets, 4, "--offsets"),
+                            _floats(rotations, 4, "--rotations"), pl, camera_height, _size(image_size), dist,
+                            _floats(tilt, 2, "--tilt"), kind, seed, noise, blur, profile_width, ops)
+        paths = write_scene(scene, outdir, force, image_format)
+        for k, p in paths.items():
+            click.echo(f"{k:<7} {p}")
+        t = scene.truth
+        click.echo(f"truth: width {t['width_deviation_mm']:+.2f} mm, height {t['height_deviation_mm']:+.2f} mm")
+        return 0
+
+    sys.exit(run_guarded(run))

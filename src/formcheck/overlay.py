@@ -1,0 +1,155 @@
+"""The result overlay (the paper's section 3.6), drawn on the original image.
+
+- the projected design outline, yellow;
+- detected corners (and, for the Harris baseline, every candidate corner, small blue dots);
+- each measured side coloured by its status: green within tolerance, red outside, amber
+  inconclusive, with its orientation deviation written beside it;
+- at each side's midpoint an arrow proportional to its offset: red pointing out for an
+  oversize side, blue pointing in for an undersize one, with the value in mm;
+- a verdict banner, and a legend line with the arrow scale.
+
+Sizes scale with the image so that a 12 MP image stays readable when scaled to a screen.
+"""
+
+from __future__ import annotations
+
+import cv2
+import numpy as np
+
+from .design import SIDE_NAMES, contour_sides
+from .project import edge_height_mm, to_3d
+from .report import InspectionResult
+
+__all__ = ["draw_overlay"]
+
+YELLOW = (0, 230, 255)
+GREEN = (60, 200, 60)
+RED = (40, 40, 230)
+BLUE = (230, 120, 30)
+AMBER = (0, 170, 255)
+WHITE = (255, 255, 255)
+BLACK = (0, 0, 0)
+STATUS_COLOUR = {"pass": GREEN, "fail": RED, "inconclusive": AMBER}
+
+
+def _polyline(camera, pts_mm, z, n=40):
+    pts = []
+    for i in range(len(pts_mm)):
+        a, b = pts_mm[i], pts_mm[(i + 1) % len(pts_mm)]
+        t = np.linspace(0, 1, n)[:, None]
+        pts.append(a + t * (b - a))
+    return camera.project(to_3d(np.concatenate(pts), z))
+
+
+def _text(img, txt, org, scale, colour, thick):
+    x, y = int(org[0]), int(org[1])
+    (w, h), base = cv2.getTextSize(txt, cv2.FONT_HERSHEY_SIMPLEX, scale, thick)
+    x = int(np.clip(x, 2, img.shape[1] - w - 2))
+    y = int(np.clip(y, h + 2, img.shape[0] - base - 2))
+    cv2.rectangle(img, (x - 3, y - h - 3), (x + w + 3, y + base + 3), BLACK, -1)
+    cv2.putText(img, txt, (x, y), cv2.FONT_HERSHEY_SIMPLEX, scale, colour, thick, cv2.LINE_AA)
+
+
+def draw_overlay(image: np.ndarray, result: InspectionResult) -> np.ndarray:
+    """Draw the result over the image.
+
+    Parameters
+    ----------
+    image : ndarray, shape (H, W) or (H, W, 3), uint8
+    result : InspectionResult
+
+    Returns
+    -------
+    ndarray, shape (H, W, 3), uint8 BGR
+    """
+    img = cv2.cvtColor(image, cv2.COLOR_GRAY2BGR) if image.ndim == 2 else image.copy()
+    H, W = img.shape[:2]
+    s = max(W, H) / 1600.0
+    thick = max(2, int(round(2 * s)))
+    fscale = 0.6 * s
+    ftk = max(1, int(round(1.5 * s)))
+    cam, des, det, rep = result.camera, result.design, result.detection, result.report
+    z = edge_height_mm(des)
+    if not cam.has_pose:
+        _banner(img, result, s)
+        return img
+    for c in des.contours:
+        pl = _polyline(cam, c.corners_mm, z)
+        cv2.polylines(img, [np.round(pl * 16).astype(np.int32)], True, YELLOW, max(1, thick // 2), cv2.LINE_AA, 4)
+    cand = det.diagnostics.get("candidates_px")
+    if isinstance(cand, np.ndarray):
+        for p in cand:
+            cv2.circle(img, (int(round(p[0])), int(round(p[1]))), max(2, thick), BLUE, -1, cv2.LINE_AA)
+    # arrow scale: the largest |offset| maps to 6 % of the image, at most 40 px per mm
+    offs = [abs(v["offset_mm"]) for v in rep["sides"].values() if isinstance(v, dict) and v.get("offset_mm") is not None]
+    px_per_mm = min(40.0 * s, 0.06 * max(W, H) / max(max(offs, default=1.0), 1.0))
+    for cid, m in det.contours.items():
+        for pts in m.edge_points_px:
+            for p in pts[:: max(1, len(pts) // 150)]:
+                cv2.circle(img, (int(round(p[0])), int(round(p[1]))), max(1, thick // 2), (255, 0, 255), -1)
+        if not m.ok:
+            continue
+        corners = m.corners_mm
+        is_outline = cid == "outline"
+        _, _, n_design = contour_sides(next(c for c in des.contours if c.id == cid).corners_mm)
+        for i in range(4):
+            a, b = corners[i], corners[(i + 1) % 4]
+            if is_outline:
+                entry = rep["sides"].get(SIDE_NAMES[i], {})
+                status = entry.get("status", "inconclusive")
+            else:
+                op = next((o for o in rep["openings"] if o["id"] == cid), {})
+                status = op.get("status", "inconclusive")
+                entry = {}
+            col = STATUS_COLOUR.get(status, AMBER)
+            seg = cam.project(to_3d(a + np.linspace(0, 1, 40)[:, None] * (b - a), z))
+            cv2.polylines(img, [np.round(seg * 16).astype(np.int32)], False, col, thick, cv2.LINE_AA, 4)
+            if not is_outline:
+                continue
+            mid = 0.5 * (a + b)
+            mid_px = cam.project(to_3d(mid[None], z))[0]
+            off = entry.get("offset_mm")
+            o_deg = entry.get("orientation_deviation_deg")
+            if off is not None:
+                out_px = cam.project(to_3d((mid + n_design[i])[None], z))[0] - mid_px
+                out_px /= max(np.linalg.norm(out_px), 1e-9)
+                L = max(abs(off) * px_per_mm, 6 * s)
+                if off >= 0:
+                    p0, p1, acol = mid_px, mid_px + out_px * L, RED
+                else:
+                    p0, p1, acol = mid_px + out_px * L, mid_px, BLUE
+                cv2.arrowedLine(img, tuple(np.round(p0).astype(int)), tuple(np.round(p1).astype(int)), acol,
+                                thick + 1, cv2.LINE_AA, tipLength=0.3)
+                lab = mid_px + out_px * (L + 30 * s)
+                u = entry.get("uncertainty") or {}
+                txt = f"{off:+.1f} mm" + (f" ±{u['offset_mm']:.1f}" if u.get("offset_mm") is not None else "")
+                _text(img, txt, lab + [-60 * s, 0], fscale, acol if acol != BLUE else (255, 180, 90), ftk)
+            if o_deg is not None:
+                along = cam.project(to_3d((a + 0.25 * (b - a))[None], z))[0]
+                inward = -cam.project(to_3d((mid + n_design[i] * 60)[None], z))[0] + mid_px
+                _text(img, f"{o_deg:+.2f} deg", along + inward, fscale, col, ftk)
+        for i, p in enumerate(cam.project(to_3d(corners, z))):
+            cv2.drawMarker(img, (int(round(p[0])), int(round(p[1]))), WHITE, cv2.MARKER_CROSS, int(20 * s), thick)
+    _banner(img, result, s, px_per_mm)
+    return img
+
+
+def _banner(img, result: InspectionResult, s: float, px_per_mm: float | None = None):
+    H, W = img.shape[:2]
+    col = STATUS_COLOUR.get(result.verdict, AMBER)
+    h = int(60 * s)
+    cv2.rectangle(img, (0, 0), (W, h), col, -1)
+    rep = result.report
+    parts = [f"{result.verdict.upper()}", f"panel {rep.get('panel_id', '')}"]
+    for k in ("width", "height"):
+        e = rep.get(k)
+        if e and e.get("deviation_mm") is not None:
+            u = (e.get("uncertainty") or {}).get("U_mm")
+            parts.append(f"{k} {e['deviation_mm']:+.1f}" + (f"±{u:.1f}" if u is not None else "") + " mm")
+    cv2.putText(img, "   ".join(parts), (int(15 * s), int(42 * s)), cv2.FONT_HERSHEY_SIMPLEX, 1.1 * s, BLACK,
+                max(2, int(round(2.5 * s))), cv2.LINE_AA)
+    lines = list(result.reasons[:3])
+    if px_per_mm:
+        lines.append(f"arrows: 1 mm = {px_per_mm:.0f} px; red out = oversize, blue in = undersize; yellow = design")
+    for k, line in enumerate(lines):
+        _text(img, line[:140], (15 * s, h + (k + 1) * 32 * s), 0.55 * s, WHITE, max(1, int(round(1.2 * s))))

@@ -1,0 +1,200 @@
+"""The inspection pipeline, end to end (the paper's Fig. 1).
+
+load and check inputs → (register the camera from markers) → detect (each detector does its
+own preprocessing) → project / match (inside the detector) → deviations and uncertainty →
+tolerance decision → report. The overlay is drawn on request by :mod:`formcheck.overlay`.
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from . import __version__
+from .camera import Camera
+from .design import Design, design_from_dict
+from .errors import CameraError, ImageError, InputError
+from .report import InspectionResult, build_report
+from .tolerance import Tolerances, tolerances_from_dict
+
+__all__ = ["inspect", "load_inputs", "check_fit"]
+
+
+def check_fit(gray: np.ndarray, camera: Camera, design: Design) -> None:
+    """Raise if the camera file does not fit the image or cannot see the design."""
+    H, W = gray.shape[:2]
+    cw, ch = camera.image_size
+    if (W, H) != (cw, ch):
+        if (H, W) == (cw, ch):
+            raise CameraError(f"the camera file is for {cw}x{ch} images but the image is {W}x{H}: "
+                              "the image is rotated by 90°")
+        raise CameraError(f"the camera file is for {cw}x{ch} images but the image is {W}x{H}")
+    if not camera.has_pose:
+        raise CameraError("camera file has no pose (rvec, tvec): register the camera to the table first "
+                          "(formcheck register) or pass --markers")
+    from .project import edge_height_mm, to_3d
+
+    c = camera.centre_table_mm
+    if c[2] >= edge_height_mm(design):
+        raise CameraError(f"the camera pose puts the camera {-c[2]:.0f} mm above the table, not above the "
+                          f"formwork tops ({design.thickness_mm:g} mm): check rvec/tvec and their units (mm)")
+    px = camera.project(to_3d(design.outline.corners_mm, edge_height_mm(design)))
+    inside = (px[:, 0] >= 0) & (px[:, 0] <= W - 1) & (px[:, 1] >= 0) & (px[:, 1] <= H - 1)
+    if not np.any(inside):
+        raise CameraError("none of the design's corners projects into the image: the camera pose does not "
+                          "look at this design")
+
+
+def load_inputs(image, design, camera, grayscale: bool = True):
+    """Resolve paths or objects into (gray image, Design, Camera, input hashes)."""
+    from . import io as fio
+
+    hashes = {}
+    if isinstance(image, (str, Path)):
+        hashes["image"] = {"path": str(image), "sha256": fio.sha256_file(image) if Path(image).is_file() else None}
+        img = fio.read_image(image, grayscale=grayscale)
+    elif isinstance(image, np.ndarray):
+        img = image
+        hashes["image"] = {"path": None, "sha256": _array_hash(image)}
+    else:
+        raise ImageError(f"image must be a path or a numpy array, got {type(image).__name__}")
+    if img.size == 0 or img.ndim not in (2, 3):
+        raise ImageError("image is empty or has an unsupported shape")
+    from .preprocess import to_gray
+
+    gray = to_gray(img)
+    if isinstance(design, (str, Path)):
+        hashes["design"] = {"path": str(design), "sha256": fio.sha256_file(design) if Path(design).is_file() else None}
+        des = fio.read_design(design)
+    elif isinstance(design, dict):
+        des = design_from_dict(design)
+        hashes["design"] = {"path": None, "sha256": _json_hash(design)}
+    elif isinstance(design, Design):
+        des = design
+        hashes["design"] = {"path": None, "sha256": _json_hash(design.to_dict())}
+    else:
+        raise InputError(f"design must be a path, a dict or a Design, got {type(design).__name__}")
+    if isinstance(camera, (str, Path)):
+        hashes["camera"] = {"path": str(camera), "sha256": fio.sha256_file(camera) if Path(camera).is_file() else None}
+        cam = fio.read_camera(camera)
+    elif isinstance(camera, Camera):
+        cam = camera
+        hashes["camera"] = {"path": None, "sha256": _json_hash({"K": cam.camera_matrix.tolist(),
+                                                                "d": cam.dist_coeffs.tolist(),
+                                                                "r": None if cam.rvec is None else cam.rvec.tolist(),
+                                                                "t": None if cam.tvec_mm is None else cam.tvec_mm.tolist()})}
+    else:
+        raise InputError(f"camera must be a path or a Camera, got {type(camera).__name__}")
+    return gray, des, cam, hashes
+
+
+def _array_hash(a: np.ndarray) -> str:
+    import hashlib
+
+    return hashlib.sha256(np.ascontiguousarray(a).tobytes()).hexdigest()
+
+
+def _json_hash(obj) -> str:
+    import hashlib
+    import json
+
+    return hashlib.sha256(json.dumps(obj, sort_keys=True).encode()).hexdigest()
+
+
+def inspect(image, design, camera, *, detector: str = "guided", tolerances: Tolerances | dict | None = None,
+            markers=None, camera_moves: bool = True, detector_params: dict | None = None,
+            command: str | None = None, extra_hashes: dict | None = None) -> InspectionResult:
+    """Measure a formwork in an image against its design.
+
+    Parameters
+    ----------
+    image : str, Path or ndarray
+        Image file, or an image array (H, W) grey or (H, W, 3) BGR, uint8.
+    design : str, Path, dict or Design
+    camera : str, Path or Camera
+        Calibrated camera posed over the table (``T_cam_table``).
+    detector : str
+        ``"guided"`` (default) or ``"harris"`` (the reference paper's method).
+    tolerances : Tolerances or dict, optional
+        Defaults: the paper's tolerances.
+    markers : Markers or path, optional
+        Table markers: the camera pose is re-estimated from them in this image.
+    camera_moves : bool
+        With markers: when too few are visible, a moving camera (crane) makes the
+        inspection inconclusive; a fixed one falls back to the camera file's pose.
+    detector_params : dict, optional
+        Parameters of the detector (see :class:`formcheck.detect.guided.GuidedParams` and
+        :func:`formcheck.detect.harris.detect`).
+    command : str, optional
+        Recorded in the provenance.
+
+    Returns
+    -------
+    InspectionResult
+    """
+    from .detect import get_detector
+
+    gray, des, cam, hashes = load_inputs(image, design, camera)
+    hashes.update(extra_hashes or {})
+    if isinstance(tolerances, dict):
+        tolerances = tolerances_from_dict(tolerances)
+    tol = tolerances or Tolerances()
+    registration = {"pose_source": "camera file"}
+    unmeasurable = None
+    if markers is not None:
+        cam, registration, unmeasurable = _register(gray, cam, markers, camera_moves, hashes)
+    if cam.has_pose:
+        check_fit(gray, cam, des)
+    elif unmeasurable is None:
+        check_fit(gray, cam, des)  # raises: no pose
+    if gray.std() < 1.0 and unmeasurable is None:
+        unmeasurable = "the image is blank (no contrast at all)"
+    detect = get_detector(detector)
+    import cv2
+    import platform
+
+    prov = {
+        "formcheck_version": __version__,
+        "command": command if command is not None else " ".join(sys.argv),
+        "inputs": hashes,
+        "detector": detector,
+        "detector_params": dict(detector_params or {}),
+        "python": platform.python_version(),
+        "opencv": cv2.__version__,
+        "numpy": np.__version__,
+    }
+    from .detect import Detection
+
+    if unmeasurable is not None:
+        det = Detection(detector, {}, reason=unmeasurable)
+    else:
+        try:
+            det = detect(gray, cam, des, **(detector_params or {}))
+        except TypeError as exc:
+            raise InputError(f"bad detector parameter for {detector}: {exc}") from None
+    return build_report(des, cam, det, tol, prov, registration)
+
+
+def _register(gray, cam, markers, camera_moves, hashes):
+    """Re-estimate the pose from table markers; returns (camera, registration dict, reason or None)."""
+    from .registration import refine_pose
+
+    if isinstance(markers, (str, Path)):
+        from . import io as fio
+        from .markers import read_markers
+
+        hashes["markers"] = {"path": str(markers), "sha256": fio.sha256_file(markers)}
+        markers = read_markers(markers)
+    res = refine_pose(gray, cam, markers)
+    reg = {"pose_source": "markers", "markers_found": list(res.markers_found),
+           "markers_missing": list(res.markers_missing), "rms_px": res.rms_px,
+           "moved_mm": res.moved_mm, "moved_deg": res.moved_deg}
+    if res.camera is not None:
+        return res.camera, reg, None
+    reg["reason"] = res.reason
+    if camera_moves or not cam.has_pose:
+        return cam, reg, f"camera pose unknown: {res.reason}"
+    reg["pose_source"] = "camera file (markers failed)"
+    return cam, reg, None

@@ -1,0 +1,351 @@
+"""Synthetic calibration boards and table markers, rendered through a distorted camera.
+
+Planar textures (a ChArUco board, a chessboard, ArUco markers) are drawn by inverse mapping:
+every image pixel's ray (lens distortion included, exactly, through
+:meth:`formcheck.camera.Camera.pixel_to_table`) is intersected with the texture's plane and
+the texture is sampled there with ``cv2.remap``. The texture is first blurred by a Gaussian
+whose width is the optical blur plus the pixel's box footprint (``sqrt(blur^2 + 1/12)`` pixels,
+converted to texels by the local scale), which anti-aliases it without moving any edge: a
+symmetric blur leaves the half-level of a straight edge where the edge is, and a square's
+corner where it is. Edge positions therefore do not depend on the texture resolution beyond
+the interpolation error of a smooth, blurred texture (far below 0.01 px).
+
+Main entry points
+-----------------
+:func:`render_board`
+    One image of a calibration board at a given pose ``T_cam_board``.
+:func:`board_poses` and :func:`calibration_images`
+    A set of varied, tilted poses reaching the frame's edges and corners, and their images.
+:func:`draw_markers`
+    Paint ArUco markers lying in the table frame into an existing float32 image.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..calibration import BoardSpec, board_texture
+from ..camera import Camera
+from ..markers import Markers, aruco_dictionary
+
+__all__ = ["render_board", "board_poses", "calibration_images", "draw_markers", "paint_plane_texture"]
+
+
+def _plane_camera(camera: Camera, R_cam_plane: np.ndarray, t_cam_plane_mm: np.ndarray) -> Camera:
+    import cv2
+
+    rvec, _ = cv2.Rodrigues(np.asarray(R_cam_plane, float))
+    return camera.with_pose(rvec.ravel(), np.asarray(t_cam_plane_mm, float).ravel())
+
+
+def paint_plane_texture(image: np.ndarray, cam_plane: Camera, texture: np.ndarray, H_tex_plane: np.ndarray,
+                        outline_plane_mm: np.ndarray, blur_px: float = 0.6) -> np.ndarray:
+    """Composite a planar texture over an image, in place.
+
+    Parameters
+    ----------
+    image : ndarray, shape (H, W) float32
+        Modified in place and returned.
+    cam_plane : Camera
+        Camera posed relative to the texture's plane: its "table" frame is the plane frame,
+        the plane being ``z = 0`` there (``X_cam = R X_plane + t``).
+    texture : ndarray, shape (h, w)
+        Grey levels; texel ``(i, j)`` has its centre at texture coordinates ``(i, j)``.
+    H_tex_plane : ndarray, shape (3, 3)
+        Homography from plane coordinates (x, y in mm) to texture coordinates (texel centres).
+    outline_plane_mm : ndarray, shape (K, 2)
+        Outline of the textured area in plane coordinates (for the bounding box only); the
+        texture's own extent is what is drawn (outside it the image is left unchanged, with a
+        blurred transition).
+    blur_px : float
+        Optical blur (standard deviation) in pixels.
+    """
+    import cv2
+
+    W, H = cam_plane.image_size
+    o = np.asarray(outline_plane_mm, float)
+    t = np.linspace(0.0, 1.0, 17)[:, None, None]
+    dense = (o[None] * (1 - t) + np.roll(o, -1, axis=0)[None] * t).reshape(-1, 2)
+    # only points in front of the camera
+    R, tv = cam_plane.R_cam_table, cam_plane.tvec_mm
+    zc = dense @ R[2, :2] + tv[2]
+    if np.all(zc <= 1e-6):
+        return image
+    dense = dense[zc > 1e-6]
+    px = cam_plane.project(np.column_stack([dense, np.zeros(len(dense))]))
+    pad = 4.0 + 4.0 * blur_px
+    x0 = max(int(np.floor(px[:, 0].min() - pad)), 0)
+    x1 = min(int(np.ceil(px[:, 0].max() + pad)), W - 1)
+    y0 = max(int(np.floor(px[:, 1].min() - pad)), 0)
+    y1 = min(int(np.ceil(px[:, 1].max() + pad)), H - 1)
+    if x1 < x0 or y1 < y0:
+        return image
+    gx, gy = np.meshgrid(np.arange(x0, x1 + 1, dtype=float), np.arange(y0, y1 + 1, dtype=float))
+    shape = gx.shape
+    pix = np.column_stack([gx.ravel(), gy.ravel()])
+    rays = cam_plane.rays_table(pix)
+    C = cam_plane.centre_table_mm
+    with np.errstate(divide="ignore", invalid="ignore"):
+        s = -C[2] / rays[:, 2]
+    valid = np.isfinite(s) & (s > 0)
+    s = np.where(valid, s, 0.0)
+    P = C[:2] + s[:, None] * rays[:, :2]
+    Hm = np.asarray(H_tex_plane, float)
+    q = np.column_stack([P, np.ones(len(P))]) @ Hm.T
+    tu = q[:, 0] / q[:, 2]
+    tv_ = q[:, 1] / q[:, 2]
+    tu[~valid] = -1e6
+    tv_[~valid] = -1e6
+    mu = tu.reshape(shape)
+    mv = tv_.reshape(shape)
+    # local scale: texels per pixel (median over the valid part of the box)
+    gu_x = np.gradient(mu, axis=1)
+    gv_x = np.gradient(mv, axis=1)
+    gu_y = np.gradient(mu, axis=0)
+    gv_y = np.gradient(mv, axis=0)
+    scale = np.sqrt(0.5 * (gu_x**2 + gv_x**2 + gu_y**2 + gv_y**2))
+    ok = valid.reshape(shape) & np.isfinite(scale) & (scale < 1e5)
+    inside = ok & (mu > 0) & (mu < texture.shape[1] - 1) & (mv > 0) & (mv < texture.shape[0] - 1)
+    if not np.any(inside):
+        return image
+    texels_per_px = float(np.median(scale[inside]))
+    sigma_tex = np.sqrt(max(blur_px, 0.0) ** 2 + 1.0 / 12.0) * texels_per_px
+    tex = np.asarray(texture, np.float32)
+    mask = np.ones_like(tex)
+    if sigma_tex > 0.3:
+        k = int(2 * np.ceil(3.5 * sigma_tex) + 1)
+        # blur with a replicated border for the texture and a zero border for the mask, so that
+        # the texture's outer edge blurs into the background like any other edge
+        padw = k
+        tex_p = cv2.copyMakeBorder(tex * mask, padw, padw, padw, padw, cv2.BORDER_CONSTANT, value=0)
+        mask_p = cv2.copyMakeBorder(mask, padw, padw, padw, padw, cv2.BORDER_CONSTANT, value=0)
+        tex_p = cv2.GaussianBlur(tex_p, (k, k), sigma_tex, borderType=cv2.BORDER_CONSTANT)
+        mask_p = cv2.GaussianBlur(mask_p, (k, k), sigma_tex, borderType=cv2.BORDER_CONSTANT)
+        mu = mu + padw
+        mv = mv + padw
+    else:
+        tex_p, mask_p = tex * mask, mask
+    mapx = mu.astype(np.float32)
+    mapy = mv.astype(np.float32)
+    val = cv2.remap(tex_p, mapx, mapy, cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT, borderValue=0)
+    alpha = cv2.remap(mask_p, mapx, mapy, cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT, borderValue=0)
+    region = image[y0:y1 + 1, x0:x1 + 1]
+    region *= (1.0 - alpha)
+    region += val
+    return image
+
+
+def render_board(camera: Camera, spec: BoardSpec, rvec, tvec_mm, *, blur_px: float = 0.7, noise: float = 0.0,
+                 background: float = 90.0, black: float = 25.0, white: float = 225.0, margin_mm: float | None = None,
+                 texel_mm: float | None = None, rng=None) -> np.ndarray:
+    """Render one image of a calibration board.
+
+    Parameters
+    ----------
+    camera : Camera
+        The (distorted) camera; its own pose, if any, is ignored.
+    spec : BoardSpec
+    rvec, tvec_mm : array_like, shape (3,)
+        ``T_cam_board``: ``X_cam = R(rvec) X_board + tvec``; the board frame has its origin at
+        the squares' top-left outer corner, x right, y down, z into the board (mm).
+    blur_px, noise : float
+        Optical blur (standard deviation, px) and Gaussian noise (grey levels).
+    background, black, white : float
+        Grey levels.
+    margin_mm : float, optional
+        White quiet zone around the squares (default: half a square).
+    texel_mm : float, optional
+        Texture resolution (default: square / 120).
+    rng : numpy Generator, optional
+        For the noise.
+
+    Returns
+    -------
+    ndarray, shape (H, W) uint8
+    """
+    import cv2
+
+    W, H = camera.image_size
+    margin = 0.5 * spec.square_mm if margin_mm is None else margin_mm
+    texel = spec.square_mm / 120.0 if texel_mm is None else texel_mm
+    tex_u8, s = board_texture(spec, 1.0 / texel, margin)
+    m_px = int(round(margin * s))
+    tex = black + (white - black) * (tex_u8.astype(np.float32) / 255.0)
+    # plane coords (mm, board frame) -> texel centres
+    Hm = np.array([[s, 0, m_px - 0.5], [0, s, m_px - 0.5], [0, 0, 1.0]])
+    bw, bh = tex_u8.shape[1] / s, tex_u8.shape[0] / s
+    mm = m_px / s
+    outline = np.array([[-mm, -mm], [bw - mm, -mm], [bw - mm, bh - mm], [-mm, bh - mm]])
+    R, _ = cv2.Rodrigues(np.asarray(rvec, float).reshape(3))
+    cam = _plane_camera(camera, R, tvec_mm)
+    img = np.full((H, W), background, np.float32)
+    paint_plane_texture(img, cam, tex, Hm, outline, blur_px)
+    if noise > 0:
+        rng = np.random.default_rng(0) if rng is None else rng
+        img += rng.normal(0.0, noise, img.shape).astype(np.float32)
+    return np.clip(np.rint(img), 0, 255).astype(np.uint8)
+
+
+def board_poses(camera: Camera, spec: BoardSpec, n: int = 14, *, seed: int = 0, fill: float = 0.55,
+                max_tilt_deg: float = 35.0, edge_frac: float = 0.01,
+                edge_distance: float = 1.5) -> list[tuple[np.ndarray, np.ndarray]]:
+    """Varied board poses for calibration: tilted, at several distances, reaching the frame edges.
+
+    The first nine put the board's centre at the image centre, and the board's corners and
+    edge midpoints at the frame's corners and edge midpoints (``edge_frac`` in from the edge),
+    so that corners are seen right up to the frame's edges; the rest go to random points.
+    Tilts about the board's x and y axes alternate in sign up to ``max_tilt_deg``.
+
+    Parameters
+    ----------
+    camera : Camera
+    spec : BoardSpec
+    n : int
+    seed : int
+    fill : float
+        Board width over image width, roughly, at the middle distance.
+    max_tilt_deg : float
+    edge_frac : float
+        How far in from the frame's edges the board's edges are aimed (fraction of the size).
+    edge_distance : float
+        Distance factor for the eight edge poses (farther: smaller squares, corners nearer the edge).
+
+    Returns
+    -------
+    list of (rvec, tvec_mm)
+        ``T_cam_board`` of each pose.
+    """
+    import cv2
+
+    rng = np.random.default_rng(seed)
+    W, H = camera.image_size
+    f = camera.camera_matrix[0, 0]
+    bw, bh = spec.size_mm
+    z_mid = f * bw / (fill * W)
+    e = edge_frac
+    aims = [(0.5, 0.5), (e, e), (1 - e, e), (1 - e, 1 - e), (e, 1 - e),
+            (0.5, e), (1 - e, 0.5), (0.5, 1 - e), (e, 0.5)]
+    while len(aims) < n:
+        aims.append(tuple(rng.uniform(0.1, 0.9, 2)))
+    out = []
+    for k, (ax, ay) in enumerate(aims[:n]):
+        tilt = rng.uniform(0.4, 1.0, 2) * max_tilt_deg * np.array([(-1) ** k, (-1) ** (k // 2)])
+        if k == 0:
+            tilt = tilt * 0.3
+        roll = rng.uniform(-25, 25)
+        ray = camera.normalized(np.array([[ax * (W - 1), ay * (H - 1)]]))[0]
+        d = np.array([ray[0], ray[1], 1.0])
+        d /= np.linalg.norm(d)
+        # face the camera (board normal along the viewing ray), then tilt and roll
+        axis = np.cross([0.0, 0.0, 1.0], d)
+        ang = np.arcsin(min(np.linalg.norm(axis), 1.0))
+        R_align, _ = cv2.Rodrigues(axis / max(np.linalg.norm(axis), 1e-12) * ang)
+        R_tilt, _ = cv2.Rodrigues(np.radians([tilt[0], tilt[1], 0.0]))
+        Rz, _ = cv2.Rodrigues(np.radians([0.0, 0.0, roll]))
+        R = R_align @ R_tilt @ Rz
+        z = z_mid * rng.uniform(0.8, 1.25) * (edge_distance if 1 <= k <= 8 else 1.0)
+        centre_cam = d / d[2] * z
+        # the board point at fractions (ax, ay) of its size is put at fractions (ax, ay) of the
+        # frame: aimed at a frame corner, the board's own corner lands there
+        t = centre_cam - R @ np.array([ax * bw, ay * bh, 0.0])
+        rvec, _ = cv2.Rodrigues(R)
+        out.append((rvec.ravel(), t))
+    return out
+
+
+def calibration_images(camera: Camera, spec: BoardSpec, n: int = 14, *, seed: int = 0, blur_px: float = 0.7,
+                       noise: float = 1.0, **pose_kw) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
+    """Render ``n`` calibration images of ``spec`` at :func:`board_poses`.
+
+    Returns
+    -------
+    list of (image (H, W) uint8, rvec (3,), tvec_mm (3,))
+        The images with their true ``T_cam_board``.
+    """
+    rng = np.random.default_rng(seed + 1)
+    out = []
+    for rvec, tvec in board_poses(camera, spec, n, seed=seed, **pose_kw):
+        out.append((render_board(camera, spec, rvec, tvec, blur_px=blur_px, noise=noise, rng=rng), rvec, tvec))
+    return out
+
+
+def draw_markers(image: np.ndarray, camera: Camera, markers: Markers, *, blur_px: float = 0.6, black: float = 30.0,
+                 white: float = 220.0, quiet_zone: float = 1.0, cell_texels: int = 24) -> np.ndarray:
+    """Paint ArUco markers lying in the table frame into an image (in place).
+
+    Parameters
+    ----------
+    image : ndarray, shape (H, W) float32
+        Grey levels 0..255 (e.g. a rendered pallet scene before noise and quantisation);
+        modified in place and returned.
+    camera : Camera
+        The posed camera the image is seen with (lens distortion included).
+    markers : Markers
+        Ids, dictionary and the outer corners of each marker's black square in the table
+        frame (mm, OpenCV corner order; any plane, usually z = 0).
+    blur_px : float
+        Optical blur (standard deviation), pixels.
+    black, white : float
+        Grey levels of the marker's black cells and of its white cells and quiet zone.
+    quiet_zone : float
+        Width of the white margin around each marker's black square, in marker cells
+        (detection needs one; 0 paints the black square directly on the background).
+    cell_texels : int
+        Texture resolution: texels per marker cell.
+
+    Returns
+    -------
+    ndarray
+        ``image``.
+    """
+    import cv2
+
+    d = aruco_dictionary(markers.dictionary)
+    bits = int(d.markerSize)
+    cells = bits + 2
+    side_px = cells * cell_texels
+    m_px = int(round(quiet_zone * cell_texels))
+    Rct = camera.R_cam_table
+    tct = camera.tvec_mm
+    for mid, corners in zip(markers.ids, markers.corners_mm):
+        mk = cv2.aruco.generateImageMarker(d, int(mid), side_px, borderBits=1)
+        tex_u8 = cv2.copyMakeBorder(mk, m_px, m_px, m_px, m_px, cv2.BORDER_CONSTANT, value=255)
+        tex = black + (white - black) * (tex_u8.astype(np.float32) / 255.0)
+        # the marker's plane frame: origin at corner 0, x toward corner 1, y toward corner 3
+        c = np.asarray(corners, float)
+        e1 = c[1] - c[0]
+        e1 /= np.linalg.norm(e1)
+        e2 = c[3] - c[0]
+        e2 -= (e2 @ e1) * e1
+        e2 /= np.linalg.norm(e2)
+        n = np.cross(e1, e2)
+        M = np.column_stack([e1, e2, n])
+        R = Rct @ M
+        t = Rct @ c[0] + tct
+        plane2 = (c - c[0]) @ M[:, :2]
+        # the black square's outer corners sit at texel edges m_px, m_px + side_px
+        a, b = m_px - 0.5, m_px + side_px - 0.5
+        dst = np.array([[a, a], [b, a], [b, b], [a, b]], np.float64)
+        Hm = cv2.getPerspectiveTransform(plane2.astype(np.float32), dst.astype(np.float32)).astype(float)
+        Hm = _exact_homography(plane2, dst, Hm)
+        # the outline of the whole texture (with the quiet zone) in plane coordinates
+        Hi = np.linalg.inv(Hm)
+        tcorn = np.array([[-0.5, -0.5], [tex.shape[1] - 0.5, -0.5], [tex.shape[1] - 0.5, tex.shape[0] - 0.5],
+                          [-0.5, tex.shape[0] - 0.5]])
+        q = np.column_stack([tcorn, np.ones(4)]) @ Hi.T
+        outline = q[:, :2] / q[:, 2:]
+        paint_plane_texture(image, _plane_camera(camera, R, t), tex, Hm, outline, blur_px)
+    return image
+
+
+def _exact_homography(src: np.ndarray, dst: np.ndarray, H0: np.ndarray) -> np.ndarray:
+    """Homography from 4 point pairs in float64 (cv2.getPerspectiveTransform works in float32)."""
+    A = []
+    for (x, y), (u, v) in zip(src, dst):
+        A.append([x, y, 1, 0, 0, 0, -u * x, -u * y, -u])
+        A.append([0, 0, 0, x, y, 1, -v * x, -v * y, -v])
+    _, _, Vt = np.linalg.svd(np.asarray(A, float))
+    Hm = Vt[-1].reshape(3, 3)
+    if abs(Hm[2, 2]) < 1e-15:
+        return H0
+    return Hm / Hm[2, 2]

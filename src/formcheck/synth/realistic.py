@@ -1,0 +1,1101 @@
+"""Realistic pallet scenes: a dirty factory table around an exactly rendered formwork.
+
+The test bed that keeps formcheck's model-guided edge detector honest. Around the exact
+formwork of :func:`formcheck.synth.scene.scene_faces` it draws what the reference paper
+(sections 4 and 5.2) found on real factory images, where rebar, magnets, shadows and stains
+produced so many false corners that a Harris-based method failed:
+
+1. a brushed, mottled steel table with concrete stains (lighter) and oil marks (darker);
+2. painted plotter lines, some a few centimetres inside the true outline (the classic
+   "wrong edge nearby" trap) and others elsewhere on the pallet;
+3. a rebar mesh on spacers, through the camera (parallax included), kept inside the panel;
+4. shuttering magnets outside the profiles (some riding on the profile tops near their outer
+   edge) and embedded parts (electrical boxes, anchors) inside the panel;
+5. shadows: soft and hard ones crossing the formwork, and the profiles' own shadow on the
+   table along one or two sides;
+6. uneven light (gradient and vignetting);
+7. optional occluders (a person or a tool over part of a side), a missing profile, an empty
+   table;
+8. camera effects: optical blur, signal-dependent sensor noise, JPEG round trip.
+
+Everything is in the table frame of ``docs/conventions.md`` (mm; z into the table, a point h
+mm above the table has z = -h). The formwork's inner top edge (z = -thickness), which
+formcheck measures, stays exact: its textures are smooth within ``edge_clear_mm`` of the
+edge, nothing but occluders is drawn over it, and shadows are evaluated in 3-D on every
+face so that they are continuous across it.
+
+Each feature draws its random numbers from its own generator, spawned from ``rng`` in a
+fixed order, so switching one feature off leaves the others unchanged.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, fields
+from typing import Any
+
+import cv2
+import numpy as np
+from scipy.special import ndtr
+
+from ..camera import Camera
+from ..design import SIDE_NAMES, Design, contour_sides
+from .render import render_faces, table_coordinates
+from .scene import Face, scene_faces
+
+__all__ = ["RealisticOptions", "Occluder", "render_realistic", "FEATURES"]
+
+#: Names of the random streams, in spawn order (one per feature).
+FEATURES = ("table", "plotter", "rebar", "embedded", "magnets", "shadows", "formwork", "occluders", "light",
+            "noise")
+
+Range = tuple[float, float]
+
+
+@dataclass(frozen=True)
+class Occluder:
+    """Something opaque over part of one side (a person leaning over it, a tool lying on it).
+
+    Attributes
+    ----------
+    side : str
+        ``"top"``, ``"right"``, ``"bottom"`` or ``"left"``.
+    fraction : float
+        Fraction (0..1) of the side's inner top edge to hide.
+    position : str or float
+        ``"start"`` (hides the side's first corner and the part after it), ``"end"`` (its
+        last corner), ``"middle"`` (centred, corners visible) or a float in 0..1: the centre
+        of the hidden part as a fraction of the side's length.
+    kind : str
+        ``"person"`` (a dark silhouette: torso ellipse and head, mostly outside the panel) or
+        ``"tool"`` (a board/bar lying obliquely across the side).
+    """
+
+    side: str = "right"
+    fraction: float = 0.3
+    position: str | float = "middle"
+    kind: str = "person"
+
+    def __post_init__(self):
+        if self.side not in SIDE_NAMES:
+            raise ValueError(f"occluder side must be one of {SIDE_NAMES}, got {self.side!r}")
+        if not 0.0 < float(self.fraction) <= 1.0:
+            raise ValueError(f"occluder fraction must be in (0, 1], got {self.fraction!r}")
+        if isinstance(self.position, str):
+            if self.position not in ("start", "end", "middle"):
+                raise ValueError(f"occluder position must be 'start', 'end', 'middle' or a number, got {self.position!r}")
+        elif not 0.0 <= float(self.position) <= 1.0:
+            raise ValueError(f"occluder position must be in 0..1, got {self.position!r}")
+        if self.kind not in ("person", "tool"):
+            raise ValueError(f"occluder kind must be 'person' or 'tool', got {self.kind!r}")
+
+
+@dataclass(frozen=True)
+class RealisticOptions:
+    """Everything a realistic scene draws; the defaults are a typical dirty factory pallet.
+
+    Built from ``SceneOptions.realistic`` (a dict of overrides) by :meth:`from_overrides`.
+    Ranges ``(lo, hi)`` are sampled uniformly per object. Grey levels are 0..255 before the
+    light field.
+
+    Attributes
+    ----------
+    table_texture : bool
+        Brushed, mottled steel (off: a flat ``SceneOptions.table_shade``).
+    mottle_amplitude : float
+        Relative standard deviation of the low-frequency table variation (scales 60-400 mm).
+    grain_amplitude : float
+        Relative standard deviation of the fine brushed grain (streaks along table x).
+    grain_length_mm : float
+        Length of the grain streaks, mm.
+    n_concrete_stains : int
+        Irregular patches of old concrete on the table (lighter).
+    concrete_shade : float
+        Grey level of old concrete.
+    stain_size_mm : (float, float)
+        Diameter range of stains and oil marks, mm.
+    n_splatter : int
+        Small concrete splashes (5-25 mm) on the table.
+    n_oil_marks : int
+        Oil marks (darker, soft).
+    oil_darkening : float
+        Relative darkening in the middle of an oil mark.
+    plotter_lines : bool
+        Painted plotter lines on the table.
+    plotter_near_sides : int
+        Number of sides (0-4) with a line parallel to them *inside* the true outline.
+    plotter_inset_mm : (float, float)
+        Distance of those lines' near edge inside the true outline, mm.
+    plotter_width_mm : (float, float)
+        Line width, mm.
+    plotter_shade : float
+        Grey level of the paint.
+    n_plotter_other : int
+        Other plotted lines (outlines of other elements, marks) elsewhere on the pallet.
+    rebar : bool
+        Rebar mesh inside the panel.
+    rebar_diameter_mm, rebar_spacing_mm : (float, float)
+        Bar diameter and mesh spacing (one value per direction), mm.
+    rebar_cover_mm : (float, float)
+        Height of the lower bars' underside above the table (spacers), mm.
+    rebar_end_gap_mm : (float, float)
+        Concrete cover at the bar ends and beside the outer bars: distance from the formwork, mm.
+    rebar_shade : float
+        Grey level of the bars' crest (they are shaded like cylinders across).
+    n_embedded : int
+        Embedded parts inside the panel: electrical boxes (cylinders/boxes ~70 mm) and anchors.
+    n_magnets : int
+        Shuttering magnets against the profiles' outer faces.
+    magnet_size_mm : (float, float, float)
+        Length along the side, depth, height of a magnet box, mm.
+    magnet_on_top_fraction : float
+        Fraction of magnets riding on a profile's top face near its outer edge.
+    magnet_overlap_mm : (float, float)
+        How far an on-top magnet reaches over the profile top from its outer edge, mm
+        (capped so that it stays ``edge_clear_mm`` plus 5 mm from the inner edge).
+    shadows : bool
+        Shadows of overhead objects (crossing the formwork) and of the profiles.
+    n_crossing_shadows : int
+        Shadow bands whose borders cross a side (perpendicular or oblique).
+    n_table_shadows : int
+        Further shadow polygons elsewhere (e.g. of machinery).
+    shadow_darkening : (float, float)
+        Multiplicative factor inside a shadow.
+    shadow_soft_px : (float, float)
+        Penumbra (Gaussian sigma) of soft shadows, px; every second shadow is hard.
+    shadow_hard_px : float
+        Penumbra of hard shadows, px.
+    profile_shadow_sides : int
+        0, 1 or 2 sides along which the profiles' own shadow lies inside on the table.
+    profile_shadow_inset_mm : (float, float)
+        Width of that shadow strip (its border is parallel to the side, inside), mm.
+    profile_shadow_darkening : (float, float)
+        Factor inside the profiles' shadow.
+    formwork_texture : bool
+        Galvanised mottling on the profiles (top faces brighter than the table, inner faces
+        darker), smooth within ``edge_clear_mm`` of the inner top edge.
+    profile_residue : bool
+        Old concrete on the profile tops, only farther than ``residue_clear_mm`` from the
+        inner edge.
+    residue_clear_mm : float
+        Closest approach of residue to the inner top edge, mm.
+    edge_clear_mm : float
+        Half-width of the band around the inner top edge where textures are constant across
+        the edge and magnets never reach, mm.
+    light_range : (float, float)
+        Multiplicative light gradient from one side of the image to the other.
+    vignetting : float
+        Relative light fall-off at the image corners.
+    occluders : tuple of Occluder
+        Off by default. Given as dicts in the overrides, e.g.
+        ``{"side": "right", "fraction": 0.3, "position": "middle", "kind": "person"}``.
+    missing_profile : str or None
+        A side whose profile is not drawn at all (its magnets and shadow neither).
+    empty_table : bool
+        No formwork, rebar or embedded parts: only the table with its clutter (magnets lie
+        scattered).
+    blur_px : float or None
+        Optical blur (Gaussian sigma), px; None takes ``SceneOptions.blur_px``.
+    read_noise_dn : float
+        Read-noise standard deviation, grey levels (``SceneOptions.noise`` adds in quadrature).
+    shot_noise_gain_dn : float
+        Shot noise: variance in grey levels squared per grey level of signal.
+    jpeg_quality : int or None
+        JPEG round-trip quality (1-100); None skips it.
+    """
+
+    table_texture: bool = True
+    mottle_amplitude: float = 0.07
+    grain_amplitude: float = 0.035
+    grain_length_mm: float = 60.0
+    n_concrete_stains: int = 7
+    concrete_shade: float = 180.0
+    stain_size_mm: Range = (40.0, 400.0)
+    n_splatter: int = 80
+    n_oil_marks: int = 4
+    oil_darkening: float = 0.35
+    plotter_lines: bool = True
+    plotter_near_sides: int = 2
+    plotter_inset_mm: Range = (10.0, 40.0)
+    plotter_width_mm: Range = (2.0, 5.0)
+    plotter_shade: float = 225.0
+    n_plotter_other: int = 8
+    rebar: bool = True
+    rebar_diameter_mm: Range = (8.0, 12.0)
+    rebar_spacing_mm: Range = (100.0, 200.0)
+    rebar_cover_mm: Range = (30.0, 50.0)
+    rebar_end_gap_mm: Range = (30.0, 50.0)
+    rebar_shade: float = 110.0
+    n_embedded: int = 4
+    n_magnets: int = 8
+    magnet_size_mm: tuple[float, float, float] = (250.0, 80.0, 60.0)
+    magnet_on_top_fraction: float = 0.35
+    magnet_overlap_mm: Range = (10.0, 30.0)
+    shadows: bool = True
+    n_crossing_shadows: int = 2
+    n_table_shadows: int = 2
+    shadow_darkening: Range = (0.5, 0.85)
+    shadow_soft_px: Range = (3.0, 10.0)
+    shadow_hard_px: float = 0.8
+    profile_shadow_sides: int = 2
+    profile_shadow_inset_mm: Range = (3.0, 20.0)
+    profile_shadow_darkening: Range = (0.55, 0.8)
+    formwork_texture: bool = True
+    profile_residue: bool = True
+    residue_clear_mm: float = 15.0
+    edge_clear_mm: float = 5.0
+    light_range: Range = (0.8, 1.15)
+    vignetting: float = 0.12
+    occluders: tuple[Occluder, ...] = ()
+    missing_profile: str | None = None
+    empty_table: bool = False
+    blur_px: float | None = None
+    read_noise_dn: float = 1.5
+    shot_noise_gain_dn: float = 0.04
+    jpeg_quality: int | None = 85
+
+    @classmethod
+    def from_overrides(cls, overrides: dict | None) -> "RealisticOptions":
+        """Defaults with ``overrides`` applied; unknown keys raise ValueError naming the key."""
+        overrides = dict(overrides or {})
+        names = {f.name for f in fields(cls)}
+        for key in overrides:
+            if key not in names:
+                raise ValueError(f"unknown realistic scene option {key!r} (known: {', '.join(sorted(names))})")
+        kw: dict[str, Any] = {}
+        for key, val in overrides.items():
+            if key == "occluders":
+                occ = []
+                for o in val or ():
+                    occ.append(o if isinstance(o, Occluder) else Occluder(**dict(o)))
+                val = tuple(occ)
+            elif isinstance(val, list):
+                val = tuple(val)
+            kw[key] = val
+        return cls(**kw)
+
+    def __post_init__(self):
+        if self.missing_profile is not None and self.missing_profile not in SIDE_NAMES:
+            raise ValueError(f"missing_profile must be one of {SIDE_NAMES} or None, got {self.missing_profile!r}")
+        if self.jpeg_quality is not None and not 1 <= int(self.jpeg_quality) <= 100:
+            raise ValueError(f"jpeg_quality must be 1..100 or None, got {self.jpeg_quality!r}")
+        if not 0 <= self.profile_shadow_sides <= 2:
+            raise ValueError("profile_shadow_sides must be 0, 1 or 2")
+        if not 0 <= self.plotter_near_sides <= 4:
+            raise ValueError("plotter_near_sides must be 0..4")
+
+
+# ====================================================================== helpers
+def _u(rng, r) -> float:
+    return float(rng.uniform(r[0], r[1]))
+
+
+class _Grid:
+    """A 2-D field sampled on a regular grid of the table plane (cell sizes in mm)."""
+
+    def __init__(self, data, x0_mm, y0_mm, cell_x_mm, cell_y_mm):
+        self.data = np.ascontiguousarray(data, np.float32)
+        self.x0, self.y0, self.cx, self.cy = float(x0_mm), float(y0_mm), float(cell_x_mm), float(cell_y_mm)
+
+    def sample(self, x_mm, y_mm) -> np.ndarray:
+        """Bilinear samples at table points (any shape), reflected at the grid border."""
+        x = np.asarray(x_mm, np.float32)
+        shape = x.shape
+        mx = ((x.ravel() - self.x0) / self.cx).astype(np.float32)
+        my = ((np.asarray(y_mm, np.float32).ravel() - self.y0) / self.cy).astype(np.float32)
+        n = mx.size
+        if n == 0:
+            return np.zeros(shape, np.float32)
+        cols = min(n, 4096)
+        pad = (-n) % cols
+        if pad:
+            mx = np.concatenate([mx, np.zeros(pad, np.float32)])
+            my = np.concatenate([my, np.zeros(pad, np.float32)])
+        out = cv2.remap(self.data, mx.reshape(-1, cols), my.reshape(-1, cols), cv2.INTER_LINEAR,
+                        borderMode=cv2.BORDER_REFLECT)
+        return out.ravel()[:n].reshape(shape)
+
+
+def _noise_grid(rng, extent, cell_x_mm, cell_y_mm, sigma_x_mm, sigma_y_mm) -> _Grid:
+    """Gaussian-filtered white noise with unit standard deviation on the table."""
+    x0, x1, y0, y1 = extent
+    nx = int(np.ceil((x1 - x0) / cell_x_mm)) + 3
+    ny = int(np.ceil((y1 - y0) / cell_y_mm)) + 3
+    g = rng.standard_normal((ny, nx), dtype=np.float32)
+    g = cv2.GaussianBlur(g, (0, 0), sigmaX=max(sigma_x_mm / cell_x_mm, 0.3), sigmaY=max(sigma_y_mm / cell_y_mm, 0.3),
+                         borderType=cv2.BORDER_REFLECT)
+    g -= g.mean()
+    g /= g.std() + 1e-12
+    return _Grid(g, x0 - cell_x_mm, y0 - cell_y_mm, cell_x_mm, cell_y_mm)
+
+
+def _blob(rng, centre, diameter_mm, n=48) -> np.ndarray:
+    """An irregular closed outline (table mm), shape (n, 2)."""
+    th = np.linspace(0, 2 * np.pi, n, endpoint=False)
+    r = np.ones(n)
+    for k in range(2, 7):
+        r += rng.uniform(0, 0.32 / k) * np.cos(k * th + rng.uniform(0, 2 * np.pi))
+    r *= 0.5 * diameter_mm
+    ax = rng.uniform(0.55, 1.0)
+    a = rng.uniform(0, np.pi)
+    x, y = r * np.cos(th), ax * r * np.sin(th)
+    c, s = np.cos(a), np.sin(a)
+    return np.column_stack([c * x - s * y, s * x + c * y]) + np.asarray(centre, float)
+
+
+def _rect(centre, u, along_mm, across_mm) -> np.ndarray:
+    """Rectangle (4, 2) centred at ``centre`` with unit direction ``u`` (clockwise in x-right/y-down)."""
+    u = np.asarray(u, float) / np.linalg.norm(u)
+    n = np.array([-u[1], u[0]])
+    a, b = 0.5 * along_mm * u, 0.5 * across_mm * n
+    c = np.asarray(centre, float)
+    return np.array([c - a - b, c + a - b, c + a + b, c - a + b])
+
+
+def _at_z(poly2, z_mm) -> np.ndarray:
+    p = np.asarray(poly2, float)
+    return np.column_stack([p, np.full(len(p), float(z_mm))])
+
+
+def _signed_dist_convex(q, poly) -> np.ndarray:
+    """Signed distance (positive inside, min over edge lines) of points q (N, 2) to a convex polygon."""
+    poly = np.asarray(poly, float)
+    centroid = poly.mean(axis=0)
+    d = np.full(len(q), np.inf)
+    for k in range(len(poly)):
+        a, b = poly[k], poly[(k + 1) % len(poly)]
+        e = b - a
+        m = np.array([-e[1], e[0]]) / np.linalg.norm(e)
+        if (centroid - a) @ m < 0:
+            m = -m
+        d = np.minimum(d, (q[:, 0] - a[0]) * m[0] + (q[:, 1] - a[1]) * m[1])
+    return d
+
+
+def _clip_line(p, u, poly) -> tuple[float, float] | None:
+    """Parameter interval [s0, s1] of the line p + s u inside a convex polygon (None if it misses)."""
+    poly = np.asarray(poly, float)
+    centroid = poly.mean(axis=0)
+    s0, s1 = -np.inf, np.inf
+    for k in range(len(poly)):
+        a, b = poly[k], poly[(k + 1) % len(poly)]
+        e = b - a
+        m = np.array([-e[1], e[0]])
+        if (centroid - a) @ m < 0:
+            m = -m
+        num, den = (p - a) @ m, u @ m  # inside: num + s den >= 0
+        if abs(den) < 1e-12:
+            if num < 0:
+                return None
+            continue
+        s = -num / den
+        if den > 0:
+            s0 = max(s0, s)
+        else:
+            s1 = min(s1, s)
+    return (s0, s1) if s1 > s0 else None
+
+
+def _offset_poly(corners, dist_mm) -> np.ndarray:
+    """Each side moved outward (along the contour's outward normal) by ``dist_mm``."""
+    c, d, n = contour_sides(corners)
+    p = c + dist_mm * n
+    out = []
+    for i in range(len(c)):
+        a, da, b, db = p[i - 1], d[i - 1], p[i], d[i]
+        A = np.column_stack([da, -db])
+        s = np.linalg.solve(A, b - a)
+        out.append(a + s[0] * da)
+    return np.array(out)
+
+
+def _edge_polyline_px(camera: Camera, corners, z_mm, n_per_side=64) -> np.ndarray:
+    """The contour at height z projected into the image, densely sampled (closed), shape (4 n, 2)."""
+    c = np.asarray(corners, float)
+    t = np.linspace(0, 1, n_per_side, endpoint=False)[:, None]
+    pts = np.concatenate([c[i] * (1 - t) + c[(i + 1) % len(c)] * t for i in range(len(c))])
+    return camera.project(_at_z(pts, z_mm))
+
+
+def _dense_outline(verts3, n=24) -> np.ndarray:
+    v = np.asarray(verts3, float)
+    t = np.linspace(0, 1, n, endpoint=False)[:, None]
+    return np.concatenate([v[i] * (1 - t) + v[(i + 1) % len(v)] * t for i in range(len(v))])
+
+
+def _poly_distance_px(poly_px, pts_px) -> np.ndarray:
+    """Signed distance (px, positive inside) of image points to a closed image polygon."""
+    cnt = np.asarray(poly_px, np.float32).reshape(-1, 1, 2)
+    return np.array([cv2.pointPolygonTest(cnt, (float(x), float(y)), True) for x, y in pts_px])
+
+
+def _box_faces(footprint, z_bottom_mm, z_top_mm, camera, shade_top, shade_side, kind, extra=None):
+    """Visible faces of an upright box (footprint (4, 2) clockwise), far sides first, top last."""
+    C = camera.centre_table_mm
+    _, _, n = contour_sides(footprint)
+    sides = []
+    for i in range(4):
+        a, b = footprint[i], footprint[(i + 1) % 4]
+        v = np.array([[a[0], a[1], z_bottom_mm], [b[0], b[1], z_bottom_mm], [b[0], b[1], z_top_mm],
+                      [a[0], a[1], z_top_mm]])
+        front = np.array([n[i][0], n[i][1], 0.0])
+        if (C - v[0]) @ front > 0:
+            sides.append(Face(v, shade_side, front, kind + "_side", dict(extra or {})))
+    sides.sort(key=lambda f: -np.linalg.norm(f.vertices_mm.mean(axis=0) - C))
+    top = Face(_at_z(footprint, z_top_mm), shade_top, np.array([0.0, 0.0, -1.0]), kind + "_top", dict(extra or {}))
+    return sides + [top]
+
+
+def _cylinder_faces(centre, radius_mm, z_bottom_mm, z_top_mm, camera, shade_top, shade_side, kind, n=16):
+    th = np.linspace(0, 2 * np.pi, n, endpoint=False)
+    # clockwise in x-right/y-down means increasing angle from +x toward +y
+    poly = np.column_stack([np.cos(th), np.sin(th)]) * radius_mm + np.asarray(centre, float)
+    return _box_faces_general(poly, z_bottom_mm, z_top_mm, camera, shade_top, shade_side, kind)
+
+
+def _box_faces_general(poly, z_bottom_mm, z_top_mm, camera, shade_top, shade_side, kind):
+    C = camera.centre_table_mm
+    _, _, nrm = contour_sides(poly)
+    sides = []
+    for i in range(len(poly)):
+        a, b = poly[i], poly[(i + 1) % len(poly)]
+        v = np.array([[a[0], a[1], z_bottom_mm], [b[0], b[1], z_bottom_mm], [b[0], b[1], z_top_mm],
+                      [a[0], a[1], z_top_mm]])
+        front = np.array([nrm[i][0], nrm[i][1], 0.0])
+        if (C - v[0]) @ front > 0:
+            sides.append(Face(v, shade_side * (0.8 + 0.2 * abs(nrm[i][0])), front, kind + "_side"))
+    sides.sort(key=lambda f: -np.linalg.norm(f.vertices_mm.mean(axis=0) - C))
+    return sides + [Face(_at_z(poly, z_top_mm), shade_top, np.array([0.0, 0.0, -1.0]), kind + "_top")]
+
+
+# ====================================================================== shadows
+@dataclass(frozen=True, eq=False)
+class _Shadow:
+    """A shadow of a far overhead object: its outline on the table and the light's slant.
+
+    On a surface at height h (z = -h) the shadow is ``poly_mm + h * slant`` (it moves toward the
+    light on higher surfaces).
+    """
+
+    poly_mm: np.ndarray
+    slant: np.ndarray
+    factor: float
+    penumbra_px: float
+    penumbra_mm: float
+    kind: str
+
+
+@dataclass(frozen=True, eq=False)
+class _ProfileShadow:
+    """The profiles' own shadow: occluders are the profile tops at height t, light slant ``slant``."""
+
+    tops_mm: tuple
+    slant: np.ndarray
+    thickness_mm: float
+    factor: float
+    penumbra_px: float
+    penumbra_mm: float
+
+
+def _shadow_factor(P, kind, shadows, profile_shadow) -> np.ndarray:
+    """Multiplicative shadow factor at 3-D points P (N, 3) of a face of ``kind``."""
+    f = np.ones(len(P), np.float32)
+    h = -P[:, 2]
+    for s in shadows:
+        q = P[:, :2] - h[:, None] * s.slant[None, :]
+        cov = ndtr(_signed_dist_convex(q, s.poly_mm) / s.penumbra_mm)
+        f *= (1.0 - (1.0 - s.factor) * cov).astype(np.float32)
+    ps = profile_shadow
+    if ps is not None and not kind.startswith(("profile", "box", "occluder")):
+        below = h < ps.thickness_mm - 0.5
+        if np.any(below):
+            q = P[below, :2] + (ps.thickness_mm - h[below])[:, None] * ps.slant[None, :]
+            free = np.ones(len(q))
+            for top in ps.tops_mm:
+                free *= 1.0 - ndtr(_signed_dist_convex(q, top) / ps.penumbra_mm)
+            f[below] *= (1.0 - (1.0 - ps.factor) * (1.0 - free)).astype(np.float32)
+    return f
+
+
+# ====================================================================== main
+def render_realistic(design: Design, camera: Camera, corners: dict, options, rng: np.random.Generator):
+    """Render a realistic pallet scene.
+
+    Parameters
+    ----------
+    design : Design
+    camera : Camera
+        Posed camera (table frame, mm).
+    corners : dict
+        True corners in table mm: ``{"outline": (4, 2), opening_id: (4, 2), ...}``.
+    options : SceneOptions
+        ``profile_width_mm``, ``blur_px``, ``noise``, ``table_shade`` and ``realistic`` (overrides
+        of :class:`RealisticOptions`) are used.
+    rng : numpy.random.Generator
+        Seeded; every random choice comes from it.
+
+    Returns
+    -------
+    image : ndarray, shape (H, W), uint8
+        The final grey image (after the JPEG round trip, if any).
+    extra : dict
+        JSON-serialisable description of what was drawn (``"hidden_fraction"`` per side,
+        rebar, magnets, shadows, plotter lines, occluders, ...).
+    jpeg_quality : int or None
+    """
+    ro = RealisticOptions.from_overrides(options.realistic)
+    streams = dict(zip(FEATURES, rng.spawn(len(FEATURES))))
+    W, H = camera.image_size
+    t = float(design.thickness_mm)
+    pw = float(options.profile_width_mm)
+    blur = float(options.blur_px if ro.blur_px is None else ro.blur_px)
+    aa = min(blur, 0.4)
+    post_sigma = float(np.sqrt(max(blur * blur - aa * aa, 0.0)))
+    inner = np.asarray(corners["outline"], float)
+    centre = inner.mean(axis=0)
+    gsd = camera.gsd_mm(np.array([centre[0], centre[1], 0.0]))
+    formwork = not ro.empty_table
+    missing = SIDE_NAMES.index(ro.missing_profile) if (ro.missing_profile and formwork) else None
+    _, side_dir, side_n = contour_sides(inner)
+    outer = _offset_poly(inner, pw)
+    openings = [(o.id, np.asarray(corners[o.id], float)) for o in design.openings] if formwork else []
+    outline_px = _edge_polyline_px(camera, inner, -t)
+    opening_px = [_edge_polyline_px(camera, c, -t) for _, c in openings]
+    extra: dict[str, Any] = {"kind": "realistic", "options": _options_dict(ro), "blur_px": blur,
+                             "profile_width_mm": pw, "seed": int(options.seed)}
+
+    X, Y = table_coordinates(camera, 0.0, 8)
+    ext = (float(X.min()) - 50, float(X.max()) + 50, float(Y.min()) - 50, float(Y.max()) + 50)
+
+    # ---------------------------------------------------------------- table
+    g = streams["table"]
+    mot1 = _noise_grid(g, ext, 20.0, 20.0, 60.0, 60.0)
+    mot2 = _noise_grid(g, ext, 100.0, 100.0, 400.0, 400.0)
+    cy = max(gsd, 1.0)
+    grain = _noise_grid(g, ext, max(ro.grain_length_mm / 8, cy), cy, ro.grain_length_mm / 2.5, 0.6 * cy)
+    stain_cell = max(gsd, 1.5)
+    nxs = int(np.ceil((ext[1] - ext[0]) / stain_cell)) + 2
+    nys = int(np.ceil((ext[3] - ext[2]) / stain_cell)) + 2
+    conc = np.zeros((nys, nxs), np.float32)
+    oil = np.zeros((nys, nxs), np.float32)
+    stains = []
+
+    def to_cells(poly):
+        return np.round(((poly - [ext[0], ext[2]]) / stain_cell) * 16).astype(np.int32)
+
+    for _ in range(ro.n_concrete_stains):
+        c = [g.uniform(ext[0], ext[1]), g.uniform(ext[2], ext[3])]
+        dmm = _u(g, ro.stain_size_mm)
+        poly = _blob(g, c, dmm)
+        cv2.fillPoly(conc, [to_cells(poly)], float(g.uniform(0.55, 1.0)), lineType=cv2.LINE_AA, shift=4)
+        stains.append({"kind": "concrete", "centre_mm": [float(c[0]), float(c[1])], "diameter_mm": dmm})
+    for _ in range(ro.n_splatter):
+        c = [g.uniform(ext[0], ext[1]), g.uniform(ext[2], ext[3])]
+        cv2.fillPoly(conc, [to_cells(_blob(g, c, g.uniform(5, 25), 16))], float(g.uniform(0.5, 1.0)),
+                     lineType=cv2.LINE_AA, shift=4)
+    for _ in range(ro.n_oil_marks):
+        c = [g.uniform(ext[0], ext[1]), g.uniform(ext[2], ext[3])]
+        dmm = _u(g, ro.stain_size_mm)
+        cv2.fillPoly(oil, [to_cells(_blob(g, c, dmm))], 1.0, lineType=cv2.LINE_AA, shift=4)
+        stains.append({"kind": "oil", "centre_mm": [float(c[0]), float(c[1])], "diameter_mm": dmm})
+    conc = cv2.GaussianBlur(conc, (0, 0), 0.8)
+    oil = cv2.GaussianBlur(oil, (0, 0), max(8.0 / stain_cell, 1.0))
+    conc_g = _Grid(np.minimum(conc, 1.0), ext[0] - stain_cell * 0, ext[2], stain_cell, stain_cell)
+    oil_g = _Grid(np.minimum(oil, 1.0), ext[0], ext[2], stain_cell, stain_cell)
+    extra["stains"] = stains
+
+    base = float(options.table_shade)
+    if ro.table_texture:
+        img = base * (1.0 + ro.mottle_amplitude * (0.75 * mot1.sample(X, Y) + 0.66 * mot2.sample(X, Y))
+                      + ro.grain_amplitude * grain.sample(X, Y))
+        a = conc_g.sample(X, Y)
+        cshade = ro.concrete_shade * (1.0 + 0.06 * mot1.sample(X + 777.0, Y - 333.0) + 0.04 * grain.sample(Y, X))
+        img += a * (cshade - img)
+        img *= 1.0 - ro.oil_darkening * oil_g.sample(X, Y)
+        img = img.astype(np.float32)
+    else:
+        img = np.full((H, W), base, np.float32)
+    del X, Y
+
+    # ------------------------------------------------------------- texture
+    def wear(P):
+        return mot1.sample(P[:, 0] * 3.0 + 111.0, P[:, 1] * 3.0 - 57.0)
+
+    shadows: list[_Shadow] = []
+    profile_shadow: list = [None]
+    face_side: dict[int, int] = {}
+    ec = ro.edge_clear_mm
+
+    def smoothstep(x):
+        x = np.clip(x, 0.0, 1.0)
+        return x * x * (3 - 2 * x)
+
+    def texture(face: Face, P):
+        kind = face.kind
+        s = np.full(len(P), face.shade, np.float32)
+        base_kind = kind[:-6] if kind.endswith("_skirt") else kind
+        if base_kind == "plotter":
+            s *= (0.93 + 0.05 * wear(P) - 0.12 * np.maximum(grain.sample(P[:, 0], P[:, 1]), 0)).astype(np.float32)
+        elif base_kind in ("profile_top", "box_top") and ro.formwork_texture:
+            side = face_side.get(id(face))
+            m = mot1.sample(P[:, 0] + 500.0, P[:, 1] + 500.0)
+            s *= (1.0 + 0.04 * m).astype(np.float32)
+            if side is not None:
+                dist = (P[:, :2] - inner[side]) @ side_n[side]  # 0 at the inner edge, pw at the outer
+                gr = grain.sample(P[:, 0] - 321.0, P[:, 1] + 123.0) * smoothstep((dist - ec) / 5.0)
+                s *= (1.0 + 0.04 * gr).astype(np.float32)
+                if ro.profile_residue:
+                    ra = conc_g.sample(P[:, 0] + 1234.0, P[:, 1] - 987.0) * smoothstep((dist - ro.residue_clear_mm) / 10.0)
+                    s += (ra * (ro.concrete_shade * 0.95 - s)).astype(np.float32)
+        elif base_kind in ("profile_inner", "profile_outer", "box_side") and ro.formwork_texture:
+            side = face_side.get(id(face))
+            if side is not None:
+                along = (P[:, :2] - inner[side]) @ side_dir[side]
+            else:
+                along = P[:, 0] + P[:, 1]
+            depth = np.maximum(P[:, 2] + t, 0.0)  # mm below the top edge
+            m = mot1.sample(along + 200.0, 3.0 * depth + 50.0)
+            s *= (1.0 + 0.05 * m).astype(np.float32)
+            paste = conc_g.sample(along * 0.5 - 700.0, depth * 2.0 + 300.0) * smoothstep((depth - 3 * ec) / 20.0)
+            s += (0.6 * paste * (ro.concrete_shade * 0.8 - s)).astype(np.float32)
+        elif base_kind == "rebar":
+            e = face.extra
+            u = ((P[:, :2] - e["axis"]) @ e["normal"]) / e["radius"]
+            prof = np.sqrt(np.clip(1.0 - u * u, 0.0, 1.0))
+            ribs = 0.5 + 0.5 * np.cos(2 * np.pi * ((P[:, :2] - e["axis"]) @ e["dir"]) / (0.7 * e["radius"] * 2))
+            s = (face.shade * (0.35 + 0.65 * prof) * (1.0 + 0.12 * wear(P)) * (0.9 + 0.1 * ribs)).astype(np.float32)
+        elif base_kind.startswith(("magnet", "embedded")):
+            s *= (1.0 + 0.05 * wear(P)).astype(np.float32)
+        elif base_kind.startswith("occluder"):
+            s *= (1.0 + 0.10 * wear(P)).astype(np.float32)
+            return s
+        if shadows or profile_shadow[0] is not None:
+            s *= _shadow_factor(P, kind, shadows, profile_shadow[0])
+        return s
+
+    # -------------------------------------------------------------- plotter
+    g = streams["plotter"]
+    plot_faces, plot_info = [], []
+    if ro.plotter_lines:
+        sides = g.permutation(4)[: ro.plotter_near_sides] if formwork else []
+        for i in sides:
+            i = int(i)
+            inset = _u(g, ro.plotter_inset_mm)
+            w = _u(g, ro.plotter_width_mm)
+            a, b = inner[i], inner[(i + 1) % 4]
+            L = np.linalg.norm(b - a)
+            s0, s1 = g.uniform(-0.02, 0.05) * L, L - g.uniform(-0.02, 0.05) * L
+            pieces = [(s0, s1)]
+            if g.random() < 0.5:  # worn away in one place
+                cut = g.uniform(0.2, 0.8) * L
+                gap = g.uniform(50, 300)
+                pieces = [(s0, cut), (cut + gap, s1)]
+            for p0, p1 in pieces:
+                c = a + side_dir[i] * 0.5 * (p0 + p1) - side_n[i] * (inset + 0.5 * w)
+                poly = _rect(c, side_dir[i], p1 - p0, w)
+                plot_faces.append(Face(_at_z(poly, 0.0), ro.plotter_shade, np.array([0, 0, -1.0]), "plotter"))
+            plot_info.append({"kind": "near_side", "side": SIDE_NAMES[i], "inset_mm": inset, "width_mm": w})
+        span = np.array([ext[1] - ext[0], ext[3] - ext[2]])
+        for _ in range(ro.n_plotter_other):
+            w = _u(g, ro.plotter_width_mm)
+            if g.random() < 0.7:  # a line of another element's outline, parallel to the panel
+                i = int(g.integers(4))
+                c = np.array([ext[0], ext[2]]) + g.random(2) * span
+                L = g.uniform(300, 2500)
+                poly = _rect(c, side_dir[i], L, w)
+                info = {"kind": "line", "centre_mm": c.tolist(), "length_mm": L, "width_mm": w}
+            else:  # a cross mark (position of an embedded part)
+                c = np.array([ext[0], ext[2]]) + g.random(2) * span
+                if formwork and g.random() < 0.6:
+                    c = centre + (g.random(2) - 0.5) * 0.7 * (inner.max(axis=0) - inner.min(axis=0))
+                L = g.uniform(60, 200)
+                poly = _rect(c, side_dir[0], L, w)
+                plot_faces.append(Face(_at_z(_rect(c, side_dir[1], L, w), 0.0), ro.plotter_shade,
+                                       np.array([0, 0, -1.0]), "plotter"))
+                info = {"kind": "cross", "centre_mm": c.tolist(), "size_mm": L, "width_mm": w}
+            plot_faces.append(Face(_at_z(poly, 0.0), ro.plotter_shade, np.array([0, 0, -1.0]), "plotter"))
+            plot_info.append(info)
+        render_faces(img, plot_faces, camera, aa, texture=texture)
+    extra["plotter_lines"] = plot_info
+
+    # -------------------------------------------------------------- shadows
+    g = streams["shadows"]
+    shadow_info = []
+    if ro.shadows:
+        soft = [_u(g, ro.shadow_soft_px) for _ in range(ro.n_crossing_shadows + ro.n_table_shadows)]
+        for k in range(ro.n_crossing_shadows + ro.n_table_shadows):
+            pen_px = ro.shadow_hard_px if k % 2 == 1 else soft[k]
+            az = g.uniform(0, 2 * np.pi)
+            slant = np.tan(np.radians(g.uniform(5, 30))) * np.array([np.cos(az), np.sin(az)])
+            fac = _u(g, ro.shadow_darkening)
+            if k < ro.n_crossing_shadows:
+                i = int(g.integers(4))
+                if missing is not None and i == missing:
+                    i = (i + 1) % 4
+                a, b = inner[i], inner[(i + 1) % 4]
+                L = np.linalg.norm(b - a)
+                p = a + side_dir[i] * g.uniform(0.2, 0.8) * L
+                ang = np.radians(g.uniform(-40, 40))
+                u = -side_n[i] * np.cos(ang) + side_dir[i] * np.sin(ang)  # into the panel
+                out_len, in_len = g.uniform(300, 900), g.uniform(300, 1200)
+                width = g.uniform(150, 500)
+                c = p + u * 0.5 * (in_len - out_len)
+                poly = _rect(c, u, in_len + out_len, width)
+                kind = "crossing"
+                info_side = SIDE_NAMES[i]
+            else:
+                c = np.array([g.uniform(ext[0], ext[1]), g.uniform(ext[2], ext[3])])
+                poly = _rect(c, [np.cos(az), np.sin(az)], g.uniform(300, 1500), g.uniform(200, 800))
+                kind = "table"
+                info_side = None
+            shadows.append(_Shadow(poly, slant, fac, pen_px, pen_px * gsd, kind))
+            shadow_info.append({"kind": kind, "side": info_side, "poly_table_mm": poly.tolist(),
+                                "slant": slant.tolist(), "factor": fac, "penumbra_px": pen_px})
+        if formwork and ro.profile_shadow_sides > 0:
+            i = int(g.integers(4))
+            if missing is not None and i == missing:
+                i = (i + 2) % 4
+            ws = {i: _u(g, ro.profile_shadow_inset_mm)}
+            if ro.profile_shadow_sides == 2:
+                j = (i + (1 if g.random() < 0.5 else 3)) % 4
+                if j == missing:
+                    j = (i + 2 - (j - i)) % 4
+                ws[j] = _u(g, ro.profile_shadow_inset_mm)
+            slant = sum(w * side_n[k] for k, w in ws.items()) / t
+            tops = tuple(np.array([inner[k], inner[(k + 1) % 4], outer[(k + 1) % 4], outer[k]])
+                         for k in range(4) if k != missing)
+            fac = _u(g, ro.profile_shadow_darkening)
+            pen_px = g.uniform(0.7, 2.5)
+            profile_shadow[0] = _ProfileShadow(tops, slant, t, fac, pen_px, pen_px * gsd)
+            shadow_info.append({"kind": "profiles", "inset_mm": {SIDE_NAMES[k]: w for k, w in ws.items()},
+                                "slant": slant.tolist(), "factor": fac, "penumbra_px": pen_px})
+        # shadows on the table (z = 0), each rendered as an exact soft polygon
+        ones = np.ones((H, W), np.float32)
+        mask = np.ones((H, W), np.float32)
+        for s in shadows:
+            ones[:] = 1.0
+            render_faces(ones, [Face(_at_z(s.poly_mm, 0.0), s.factor, np.array([0, 0, -1.0]), "shadow")],
+                         camera, s.penumbra_px)
+            mask *= ones
+        ps = profile_shadow[0]
+        if ps is not None:
+            ones[:] = 1.0
+            render_faces(ones, [Face(_at_z(top - ps.thickness_mm * ps.slant, 0.0), ps.factor, np.array([0, 0, -1.0]),
+                                     "shadow") for top in ps.tops_mm], camera, ps.penumbra_px)
+            mask *= ones
+        img *= mask
+        del ones, mask
+    extra["shadows"] = shadow_info
+
+    # -------------------------------------------------------------- magnets
+    g = streams["magnets"]
+    mag_low, mag_high, mag_info = [], [], []
+    ml, md, mh = ro.magnet_size_mm
+    if formwork:
+        drawn = [k for k in range(4) if k != missing]
+        for _ in range(ro.n_magnets):
+            i = int(drawn[int(g.integers(len(drawn)))])
+            L = np.linalg.norm(inner[(i + 1) % 4] - inner[i])
+            s = g.uniform(0.08, 0.92) * L
+            shade_top, shade_side = g.uniform(90, 170), g.uniform(45, 80)
+            on_top = g.random() < ro.magnet_on_top_fraction
+            base_pt = inner[i] + side_dir[i] * s
+            if on_top:
+                ov = min(_u(g, ro.magnet_overlap_mm), pw - ec - 5.0)
+                d0 = pw - ov
+                foot = _rect(base_pt + side_n[i] * (d0 + 0.5 * md), side_dir[i], ml, md)
+                z0, z1 = -t, -t - mh
+            else:
+                d0 = pw + g.uniform(0.0, 2.0)
+                foot = _rect(base_pt + side_n[i] * (d0 + 0.5 * md), side_dir[i], ml, md)
+                z0, z1 = 0.0, -min(mh, 0.9 * t)
+            faces = _box_faces(foot, z0, z1, camera, shade_top, shade_side, "magnet")
+            if on_top:  # never over the inner top edge: check with the camera
+                pts = camera.project(np.concatenate([_dense_outline(f.vertices_mm) for f in faces]))
+                dmin = float(np.max(_poly_distance_px(outline_px, pts)))
+                if dmin > -(ec / gsd + 2.0):
+                    continue
+                mag_high += faces
+            else:
+                mag_low += faces
+            mag_info.append({"side": SIDE_NAMES[i], "on_top": bool(on_top), "footprint_mm": foot.tolist(),
+                             "z_mm": [z0, z1]})
+    else:
+        for _ in range(ro.n_magnets):
+            c = np.array([g.uniform(ext[0], ext[1]), g.uniform(ext[2], ext[3])])
+            a = g.uniform(0, np.pi)
+            foot = _rect(c, [np.cos(a), np.sin(a)], ml, md)
+            mag_low += _box_faces(foot, 0.0, -mh, camera, g.uniform(90, 170), g.uniform(45, 80), "magnet")
+            mag_info.append({"side": None, "on_top": False, "footprint_mm": foot.tolist(), "z_mm": [0.0, -mh]})
+    extra["magnets"] = mag_info
+    render_faces(img, mag_low, camera, aa, texture=texture)
+
+    # ------------------------------------------------------------- formwork
+    extra["missing_profile"] = ro.missing_profile if formwork else None
+    extra["empty_table"] = bool(ro.empty_table)
+    if formwork:
+        faces = scene_faces(corners, design, camera, pw)
+        keep = []
+        for f in faces:
+            side = _face_side(f, inner, outer)
+            if side is not None:
+                if side == missing:
+                    continue
+                face_side[id(f)] = side
+            keep.append(f)
+        render_faces(img, keep, camera, aa, texture=texture)
+
+    # --------------------------------------------------- embedded parts, rebar
+    g = streams["embedded"]
+    emb_faces, emb_info = [], []
+    margin_px = ec / gsd + 2.0 + 3.0 * blur
+
+    def inside_ok(pts3) -> float:
+        """Smallest image distance (px) of points inside the outline and outside the openings."""
+        px = camera.project(pts3)
+        d = _poly_distance_px(outline_px, px)
+        for opx in opening_px:
+            d = np.minimum(d, -_poly_distance_px(opx, px))
+        return float(d.min())
+
+    if formwork:
+        lo, hi = inner.min(axis=0), inner.max(axis=0)
+        tries = 0
+        while len(emb_info) < ro.n_embedded and tries < 20 * max(ro.n_embedded, 1):
+            tries += 1
+            c = lo + 150 + g.random(2) * np.maximum(hi - lo - 300, 1.0)
+            if g.random() < 0.6:
+                r, hgt, kind = g.uniform(30, 40), g.uniform(50, min(90, 0.8 * t)), "electrical_box"
+            else:
+                r, hgt, kind = g.uniform(12, 20), g.uniform(0.4, 0.8) * t, "anchor"
+            if g.random() < 0.5:
+                fs = _cylinder_faces(c, r, 0.0, -hgt, camera, g.uniform(120, 200), g.uniform(70, 110), "embedded")
+            else:
+                fs = _box_faces(_rect(c, side_dir[0], 2 * r, 2 * r), 0.0, -hgt, camera, g.uniform(120, 200),
+                                g.uniform(70, 110), "embedded")
+            pts = np.concatenate([_dense_outline(f.vertices_mm, 8) for f in fs])
+            if inside_ok(pts) < margin_px + 60.0 / gsd:
+                continue
+            emb_faces += fs
+            emb_info.append({"kind": kind, "centre_mm": c.tolist(), "size_mm": 2 * r, "height_mm": hgt})
+    extra["embedded"] = emb_info
+    render_faces(img, emb_faces, camera, aa, texture=texture)
+
+    g = streams["rebar"]
+    bars, bar_faces = [], []
+    if formwork and ro.rebar:
+        cover = _u(g, ro.rebar_cover_mm)
+        z_level = -cover
+        for layer, (u_dir, v_side) in enumerate(((side_dir[0], 3), (side_dir[3] * -1.0, 0))):
+            dia = _u(g, ro.rebar_diameter_mm)
+            r = 0.5 * dia
+            spacing = _u(g, ro.rebar_spacing_mm)
+            z_axis = z_level - r
+            z_level -= dia
+            u_dir = u_dir / np.linalg.norm(u_dir)
+            nrm = np.array([-u_dir[1], u_dir[0]])
+            # lines across the panel, parallel to u_dir, stepped along nrm
+            proj = (inner - centre) @ nrm
+            gap_side = _u(g, ro.rebar_end_gap_mm) + r
+            v0, v1 = proj.min() + gap_side, proj.max() - gap_side
+            nbar = int(np.floor((v1 - v0) / spacing)) + 1
+            vs = v0 + 0.5 * ((v1 - v0) - (nbar - 1) * spacing) + spacing * np.arange(nbar)
+            for v in vs:
+                p = centre + v * nrm
+                gap0, gap1 = _u(g, ro.rebar_end_gap_mm), _u(g, ro.rebar_end_gap_mm)
+                seg = _clip_line(p, u_dir, _offset_poly(inner, -r))
+                if seg is None:
+                    continue
+                segs = [(seg[0] + gap0, seg[1] - gap1)]
+                for o_id, oc in openings:
+                    hole = _clip_line(p, u_dir, _offset_poly(oc, r + 0.5 * (gap0 + gap1)))
+                    if hole is None:
+                        continue
+                    new = []
+                    for a0, a1 in segs:
+                        if hole[1] <= a0 or hole[0] >= a1:
+                            new.append((a0, a1))
+                        else:
+                            if hole[0] > a0:
+                                new.append((a0, hole[0]))
+                            if hole[1] < a1:
+                                new.append((hole[1], a1))
+                    segs = new
+                for a0, a1 in segs:
+                    for _shrink in range(8):
+                        if a1 - a0 < 100:
+                            break
+                        poly = np.array([p + a0 * u_dir - r * nrm, p + a1 * u_dir - r * nrm,
+                                         p + a1 * u_dir + r * nrm, p + a0 * u_dir + r * nrm])
+                        dmin = inside_ok(_dense_outline(_at_z(poly, z_axis), 32))
+                        if dmin >= margin_px:
+                            break
+                        a0, a1 = a0 + 10.0, a1 - 10.0
+                    else:
+                        continue
+                    if a1 - a0 < 100:
+                        continue
+                    fx = {"axis": p + a0 * u_dir, "dir": u_dir, "normal": nrm, "radius": r}
+                    bar_faces.append(Face(_at_z(poly, z_axis), ro.rebar_shade * g.uniform(0.85, 1.1),
+                                          np.array([0, 0, -1.0]), "rebar", fx))
+                    bars.append({"layer": layer, "start_mm": [*(p + a0 * u_dir).tolist(), z_axis],
+                                 "end_mm": [*(p + a1 * u_dir).tolist(), z_axis], "diameter_mm": dia,
+                                 "poly_mm": poly.tolist(), "z_mm": z_axis, "min_distance_px": dmin})
+        # lower layer first, then the upper one
+    extra["rebar"] = bars
+    render_faces(img, bar_faces, camera, aa, texture=texture)
+    render_faces(img, mag_high, camera, aa, texture=texture)
+
+    # ------------------------------------------------------------ occluders
+    g = streams["occluders"]
+    occ_info = []
+    cov = None
+    if ro.occluders and formwork:
+        occ_faces = []
+        for o in ro.occluders:
+            i = SIDE_NAMES.index(o.side)
+            a, b = inner[i], inner[(i + 1) % 4]
+            L = float(np.linalg.norm(b - a))
+            f = float(o.fraction)
+            if o.position == "start":
+                s0, s1 = 0.0, f
+            elif o.position == "end":
+                s0, s1 = 1.0 - f, 1.0
+            else:
+                c = 0.5 if o.position == "middle" else float(o.position)
+                s0, s1 = max(0.0, c - 0.5 * f), min(1.0, c + 0.5 * f)
+            half = 0.5 * (s1 - s0) * L
+            mid = a + side_dir[i] * 0.5 * (s0 + s1) * L
+            z = -t - 2.0
+            shade = g.uniform(35, 70) if o.kind == "person" else g.uniform(40, 160)
+            if o.kind == "person":
+                bsemi = max(0.6 * half, 250.0)
+                e = 0.4 * bsemi
+                asemi = half / np.sqrt(1 - (e / bsemi) ** 2)
+                th = np.linspace(0, 2 * np.pi, 64, endpoint=False)
+                cc = mid + side_n[i] * e
+                ell = cc + np.outer(asemi * np.cos(th), side_dir[i]) + np.outer(bsemi * np.sin(th), side_n[i])
+                rh = 0.55 * min(bsemi, 220.0)
+                head = (cc + side_n[i] * (bsemi + 0.6 * rh)) + rh * np.column_stack([np.cos(th), np.sin(th)])
+                polys = [ell, head]
+            else:
+                w = g.uniform(80, 160)
+                chord = 2 * half
+                alpha = np.arcsin(min(w / chord, 1.0)) if chord > w else np.pi / 2
+                sign = 1 if g.random() < 0.5 else -1
+                u = side_dir[i] * np.cos(alpha) + sign * side_n[i] * np.sin(alpha)
+                Lt = w / np.tan(alpha) + w + 600.0 if alpha < np.pi / 2 else 800.0
+                polys = [_rect(mid, u, Lt, w)]
+            for poly in polys:
+                occ_faces.append(Face(_at_z(poly, z), shade, np.array([0, 0, -1.0]), "occluder"))
+            occ_info.append({"side": o.side, "fraction": f, "position": o.position, "kind": o.kind,
+                             "span": [s0, s1], "polys_mm": [p.tolist() for p in polys], "z_mm": z})
+        cov = np.zeros((H, W), np.float32)
+        val = np.zeros((H, W), np.float32)
+        for fc in occ_faces:  # "over" compositing, premultiplied
+            c1 = np.zeros((H, W), np.float32)
+            render_faces(c1, [Face(fc.vertices_mm, 1.0, fc.front, "occluder")], camera, aa)
+            v1 = np.zeros((H, W), np.float32)
+            render_faces(v1, [fc], camera, aa, texture=texture)
+            val = v1 + (1.0 - c1) * val
+            cov = c1 + (1.0 - c1) * cov
+        img = img * (1.0 - cov) + val
+    extra["occluders"] = occ_info
+    hidden, visible = {}, {}
+    for i, name in enumerate(SIDE_NAMES):
+        if not formwork or i == missing:
+            hidden[name] = 0.0
+            visible[name] = 0.0
+            continue
+        hf = 0.0
+        if cov is not None:
+            ts = (np.arange(1000) + 0.5) / 1000
+            pts = inner[i] + np.outer(ts, inner[(i + 1) % 4] - inner[i])
+            px = camera.project(_at_z(pts, -t))
+            vals = _bilinear(cov, px)
+            hf = float(np.mean(vals >= 0.5))
+        hidden[name] = hf
+        visible[name] = 1.0 - hf
+    extra["hidden_fraction"] = hidden
+    extra["visible_fraction"] = visible
+
+    # ------------------------------------------------- light, blur, noise, JPEG
+    g = streams["light"]
+    ys, xs = np.mgrid[0:H:8, 0:W:8].astype(np.float32)
+    az = g.uniform(0, 2 * np.pi)
+    lin = ((xs - W / 2) * np.cos(az) + (ys - H / 2) * np.sin(az)) / (0.5 * np.hypot(W, H)) * 0.5 + 0.5
+    lo_l, hi_l = ro.light_range
+    if g.random() < 0.5:
+        lo_l, hi_l = hi_l, lo_l
+    light = lo_l + (hi_l - lo_l) * lin
+    cxv, cyv = W / 2 + g.uniform(-0.15, 0.15) * W, H / 2 + g.uniform(-0.15, 0.15) * H
+    rho2 = ((xs - cxv) ** 2 + (ys - cyv) ** 2) / ((W / 2) ** 2 + (H / 2) ** 2)
+    light *= 1.0 - ro.vignetting * rho2
+    light = cv2.resize(light.astype(np.float32), (light.shape[1] * 8, light.shape[0] * 8),
+                       interpolation=cv2.INTER_LINEAR)[:H, :W]
+    img *= light
+    extra["light"] = {"azimuth_deg": float(np.degrees(az)), "range": [float(lo_l), float(hi_l)],
+                      "vignetting": ro.vignetting}
+    if post_sigma > 0.05:
+        img = cv2.GaussianBlur(img, (0, 0), post_sigma)
+    g = streams["noise"]
+    var = ro.read_noise_dn ** 2 + float(options.noise) ** 2 + ro.shot_noise_gain_dn * np.maximum(img, 0.0)
+    if ro.read_noise_dn > 0 or options.noise > 0 or ro.shot_noise_gain_dn > 0:
+        img += np.sqrt(var) * g.standard_normal((H, W), dtype=np.float32)
+    out = np.clip(np.rint(img), 0, 255).astype(np.uint8)
+    q = None
+    if ro.jpeg_quality is not None:
+        q = int(ro.jpeg_quality)
+        ok, buf = cv2.imencode(".jpg", out, [cv2.IMWRITE_JPEG_QUALITY, q])
+        out = cv2.imdecode(buf, cv2.IMREAD_GRAYSCALE)
+    return out, _jsonable(extra), q
+
+
+def _face_side(face: Face, inner, outer) -> int | None:
+    """Index of the outline side a formwork face belongs to (None for box-outs)."""
+    if "side" in face.extra:
+        return int(face.extra["side"])
+    if not face.kind.startswith("profile"):
+        return None
+    a, b = face.vertices_mm[0, :2], face.vertices_mm[1, :2]
+    for i in range(4):
+        j = (i + 1) % 4
+        for P in (inner, outer):
+            if np.allclose(a, P[i], atol=1e-6) and np.allclose(b, P[j], atol=1e-6):
+                return i
+    return None
+
+
+def _bilinear(im, px) -> np.ndarray:
+    H, W = im.shape
+    x = np.clip(px[:, 0], 0, W - 1.001)
+    y = np.clip(px[:, 1], 0, H - 1.001)
+    x0, y0 = np.floor(x).astype(int), np.floor(y).astype(int)
+    fx, fy = x - x0, y - y0
+    return ((1 - fx) * (1 - fy) * im[y0, x0] + fx * (1 - fy) * im[y0, x0 + 1] + (1 - fx) * fy * im[y0 + 1, x0]
+            + fx * fy * im[y0 + 1, x0 + 1])
+
+
+def _options_dict(ro: RealisticOptions) -> dict:
+    out = {}
+    for f in fields(ro):
+        v = getattr(ro, f.name)
+        if f.name == "occluders":
+            v = [{"side": o.side, "fraction": o.fraction, "position": o.position, "kind": o.kind} for o in v]
+        out[f.name] = v
+    return out
+
+
+def _jsonable(x):
+    if isinstance(x, dict):
+        return {str(k): _jsonable(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_jsonable(v) for v in x]
+    if isinstance(x, np.ndarray):
+        return _jsonable(x.tolist())
+    if isinstance(x, (np.floating,)):
+        return float(x)
+    if isinstance(x, (np.integer,)):
+        return int(x)
+    if isinstance(x, (np.bool_,)):
+        return bool(x)
+    return x

@@ -1,0 +1,126 @@
+"""Tolerances and the decision rule (ISO 14253-1 with guard bands of the expanded uncertainty).
+
+Defaults are the reference paper's (its Fig. 2): ±2 mm for dimensions up to 0.5 m, ±5 mm
+above; openings' positions and dimensions ±5 mm; sides within 1° of their designed
+orientation. A tolerance file (JSON, ``docs/formats.md``) overrides them.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from pydantic import BaseModel, ConfigDict, Field, ValidationError
+
+from .errors import ToleranceError
+
+__all__ = ["Tolerances", "tolerances_from_dict", "decide", "PASS", "FAIL", "INCONCLUSIVE", "combine"]
+
+PASS, FAIL, INCONCLUSIVE = "pass", "fail", "inconclusive"
+
+
+@dataclass(frozen=True)
+class Tolerances:
+    """Admissible deviations.
+
+    Attributes
+    ----------
+    dimension_rules : tuple of (float or None, float)
+        ``(up_to_mm, tolerance_mm)`` in increasing order; the first rule whose ``up_to_mm`` is
+        at least the nominal length applies (``None``: any length). Symmetric, ±tolerance.
+    orientation_deg : float
+        Largest |orientation deviation| of a side.
+    opening_mm : float
+        Openings: position and dimensions, ±.
+    position_mm : float or None
+        Panel sides' offsets from their design position on the table, ±; None: not checked
+        (the panel's geometry is toleranced, not its place on the pallet).
+    diagonal_mm : float or None
+        Diagonal deviations, ±; None: reported, not checked.
+    straightness_mm : float or None
+        Largest bow of a side; None: reported, not checked.
+    """
+
+    dimension_rules: tuple[tuple[float | None, float], ...] = ((500.0, 2.0), (None, 5.0))
+    orientation_deg: float = 1.0
+    opening_mm: float = 5.0
+    position_mm: float | None = None
+    diagonal_mm: float | None = None
+    straightness_mm: float | None = None
+
+    def for_length(self, length_mm: float) -> float:
+        """Symmetric dimensional tolerance (mm) for a nominal length."""
+        for up_to, tol in self.dimension_rules:
+            if up_to is None or length_mm <= up_to:
+                return float(tol)
+        return float(self.dimension_rules[-1][1])
+
+    def to_dict(self) -> dict:
+        return {
+            "dimension_rules": [{"up_to_mm": u, "tolerance_mm": t} for u, t in self.dimension_rules],
+            "orientation_deg": self.orientation_deg, "opening_mm": self.opening_mm,
+            "position_mm": self.position_mm, "diagonal_mm": self.diagonal_mm,
+            "straightness_mm": self.straightness_mm,
+        }
+
+
+class _Rule(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+    up_to_mm: float | None = Field(default=None, gt=0)
+    tolerance_mm: float = Field(gt=0)
+
+
+class _TolModel(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+    dimension_rules: list[_Rule] | None = Field(default=None, min_length=1)
+    orientation_deg: float | None = Field(default=None, gt=0)
+    opening_mm: float | None = Field(default=None, gt=0)
+    position_mm: float | None = Field(default=None, gt=0)
+    diagonal_mm: float | None = Field(default=None, gt=0)
+    straightness_mm: float | None = Field(default=None, gt=0)
+
+
+def tolerances_from_dict(data) -> Tolerances:
+    """Validate a tolerance file's content; absent keys keep the defaults."""
+    if not isinstance(data, dict):
+        raise ToleranceError("tolerance file: expected a JSON object")
+    try:
+        m = _TolModel.model_validate(data)
+    except ValidationError as exc:
+        err = exc.errors()[0]
+        loc = ".".join(str(x) for x in err["loc"])
+        raise ToleranceError(f"tolerance file: {loc}: {err['msg']}") from None
+    base = Tolerances()
+    kw = {k: v for k, v in m.model_dump().items() if k in data and k != "dimension_rules"}
+    if m.dimension_rules is not None:
+        rules = [(r.up_to_mm, r.tolerance_mm) for r in m.dimension_rules]
+        ups = [u for u, _ in rules if u is not None]
+        if ups != sorted(ups) or any(u is None for u, _ in rules[:-1]):
+            raise ToleranceError("tolerance file: dimension_rules: up_to_mm must increase, only the last may be null")
+        kw["dimension_rules"] = tuple(rules)
+    return Tolerances(**{**base.__dict__, **kw})
+
+
+def decide(value: float, lower: float, upper: float, U: float | None) -> str:
+    """ISO 14253-1 decision for one value.
+
+    pass when ``lower + U <= value <= upper - U``; fail when ``value < lower - U`` or
+    ``value > upper + U``; inconclusive otherwise. ``U`` None counts as 0 (no guard band).
+    """
+    u = 0.0 if U is None else float(U)
+    if value != value:  # NaN
+        return INCONCLUSIVE
+    if lower + u <= value <= upper - u:
+        return PASS
+    if value < lower - u or value > upper + u:
+        return FAIL
+    return INCONCLUSIVE
+
+
+def combine(statuses) -> str:
+    """Overall status: any fail → fail; else any inconclusive → inconclusive; else pass."""
+    st = list(statuses)
+    if FAIL in st:
+        return FAIL
+    if INCONCLUSIVE in st or not st:
+        return INCONCLUSIVE
+    return PASS
