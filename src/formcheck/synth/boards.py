@@ -188,7 +188,7 @@ def render_board(camera: Camera, spec: BoardSpec, rvec, tvec_mm, *, blur_px: flo
 
 def board_poses(camera: Camera, spec: BoardSpec, n: int = 14, *, seed: int = 0, fill: float = 0.55,
                 max_tilt_deg: float = 35.0, edge_frac: float = 0.01,
-                edge_distance: float = 1.5) -> list[tuple[np.ndarray, np.ndarray]]:
+                edge_distance: float = 1.0) -> list[tuple[np.ndarray, np.ndarray]]:
     """Varied board poses for calibration: tilted, at several distances, reaching the frame edges.
 
     The first nine put the board's centre at the image centre, and the board's corners and
