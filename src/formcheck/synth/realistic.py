@@ -300,11 +300,15 @@ class _Grid:
         """Bilinear samples at table points (any shape), reflected at the grid border."""
         x = np.asarray(x_mm, np.float32)
         shape = x.shape
+        if x.ndim == 2 and 0 < shape[1] < 32000 and 0 < shape[0] < 32000:
+            mx = (x - np.float32(self.x0)) * np.float32(1.0 / self.cx)
+            my = (np.asarray(y_mm, np.float32) - np.float32(self.y0)) * np.float32(1.0 / self.cy)
+            return cv2.remap(self.data, mx, my, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REFLECT)
         mx = ((x.ravel() - self.x0) / self.cx).astype(np.float32)
         my = ((np.asarray(y_mm, np.float32).ravel() - self.y0) / self.cy).astype(np.float32)
         n = mx.size
         if n == 0:
-            return np.zeros(shape, np.float32)
+            return np.zeros(shape + self.data.shape[2:], np.float32)
         cols = min(n, 4096)
         pad = (-n) % cols
         if pad:
@@ -312,7 +316,8 @@ class _Grid:
             my = np.concatenate([my, np.zeros(pad, np.float32)])
         out = cv2.remap(self.data, mx.reshape(-1, cols), my.reshape(-1, cols), cv2.INTER_LINEAR,
                         borderMode=cv2.BORDER_REFLECT)
-        return out.ravel()[:n].reshape(shape)
+        k = self.data.shape[2:]
+        return out.reshape((-1,) + k)[:n].reshape(shape + k)
 
 
 def _noise_grid(rng, extent, cell_x_mm, cell_y_mm, sigma_x_mm, sigma_y_mm) -> _Grid:
@@ -356,19 +361,43 @@ def _at_z(poly2, z_mm) -> np.ndarray:
     return np.column_stack([p, np.full(len(p), float(z_mm))])
 
 
-def _signed_dist_convex(q, poly) -> np.ndarray:
-    """Signed distance (positive inside, min over edge lines) of points q (N, 2) to a convex polygon."""
+def _signed_dist_convex(x, y, poly) -> np.ndarray:
+    """Signed distance (mm, positive inside; min over the edge lines) of points to a convex polygon.
+
+    ``x``, ``y`` are arrays of one shape (table mm); ``poly`` is (K, 2).
+    """
     poly = np.asarray(poly, float)
     centroid = poly.mean(axis=0)
-    d = np.full(len(q), np.inf)
+    d = None
     for k in range(len(poly)):
         a, b = poly[k], poly[(k + 1) % len(poly)]
         e = b - a
         m = np.array([-e[1], e[0]]) / np.linalg.norm(e)
         if (centroid - a) @ m < 0:
             m = -m
-        d = np.minimum(d, (q[:, 0] - a[0]) * m[0] + (q[:, 1] - a[1]) * m[1])
+        dk = (x - np.float32(a[0])) * np.float32(m[0]) + (y - np.float32(a[1])) * np.float32(m[1])
+        d = dk if d is None else np.minimum(d, dk)
     return d
+
+
+def _bbox_px(camera: Camera, verts3, pad_px: float):
+    """Clipped integer image box (x0, x1, y0, y1) around a 3-D polygon, or None if outside."""
+    px = camera.project(_dense_outline(verts3, 16))
+    W, H = camera.image_size
+    x0 = max(int(np.floor(px[:, 0].min() - pad_px)), 0)
+    x1 = min(int(np.ceil(px[:, 0].max() + pad_px)), W - 1)
+    y0 = max(int(np.floor(px[:, 1].min() - pad_px)), 0)
+    y1 = min(int(np.ceil(px[:, 1].max() + pad_px)), H - 1)
+    if x1 < x0 or y1 < y0:
+        return None
+    return x0, x1, y0, y1
+
+
+def _coverage(d_px, sigma_px):
+    """Edge coverage from a signed distance in px: Gaussian (sigma > 0) or a one-pixel box ramp."""
+    if sigma_px > 0:
+        return ndtr(d_px / sigma_px).astype(np.float32)
+    return np.clip(d_px + 0.5, 0.0, 1.0).astype(np.float32)
 
 
 def _clip_line(p, u, poly) -> tuple[float, float] | None:
@@ -496,23 +525,37 @@ class _ProfileShadow:
     penumbra_mm: float
 
 
+def _poly_cover(x, y, poly, pen_mm) -> np.ndarray:
+    """Soft coverage (0..1) of a convex table polygon at points (x, y), computed near it only."""
+    lo, hi = poly.min(axis=0) - 5 * pen_mm, poly.max(axis=0) + 5 * pen_mm
+    sel = (x >= lo[0]) & (x <= hi[0]) & (y >= lo[1]) & (y <= hi[1])
+    cov = np.zeros(x.shape, np.float32)
+    if np.any(sel):
+        cov[sel] = ndtr(_signed_dist_convex(x[sel], y[sel], poly) / pen_mm)
+    return cov
+
+
 def _shadow_factor(P, kind, shadows, profile_shadow) -> np.ndarray:
-    """Multiplicative shadow factor at 3-D points P (N, 3) of a face of ``kind``."""
+    """Multiplicative shadow factor at 3-D points P (N, 3) of a face of ``kind``.
+
+    A shadow of an overhead object reaches every surface below it; the profiles' own shadow
+    only surfaces below their tops other than the profiles themselves.
+    """
     f = np.ones(len(P), np.float32)
     h = -P[:, 2]
     for s in shadows:
-        q = P[:, :2] - h[:, None] * s.slant[None, :]
-        cov = ndtr(_signed_dist_convex(q, s.poly_mm) / s.penumbra_mm)
-        f *= (1.0 - (1.0 - s.factor) * cov).astype(np.float32)
+        cov = _poly_cover(P[:, 0] - h * s.slant[0], P[:, 1] - h * s.slant[1], s.poly_mm, s.penumbra_mm)
+        f *= 1.0 - np.float32(1.0 - s.factor) * cov
     ps = profile_shadow
     if ps is not None and not kind.startswith(("profile", "box", "occluder")):
         below = h < ps.thickness_mm - 0.5
         if np.any(below):
-            q = P[below, :2] + (ps.thickness_mm - h[below])[:, None] * ps.slant[None, :]
-            free = np.ones(len(q))
+            dz = ps.thickness_mm - h[below]
+            qx, qy = P[below, 0] + dz * ps.slant[0], P[below, 1] + dz * ps.slant[1]
+            free = np.ones(len(qx), np.float32)
             for top in ps.tops_mm:
-                free *= 1.0 - ndtr(_signed_dist_convex(q, top) / ps.penumbra_mm)
-            f[below] *= (1.0 - (1.0 - ps.factor) * (1.0 - free)).astype(np.float32)
+                free *= 1.0 - _poly_cover(qx, qy, top, ps.penumbra_mm)
+            f[below] *= 1.0 - np.float32(1.0 - ps.factor) * (1.0 - free)
     return f
 
 
@@ -599,22 +642,27 @@ def render_realistic(design: Design, camera: Camera, corners: dict, options, rng
         stains.append({"kind": "oil", "centre_mm": [float(c[0]), float(c[1])], "diameter_mm": dmm})
     conc = cv2.GaussianBlur(conc, (0, 0), 0.8)
     oil = cv2.GaussianBlur(oil, (0, 0), max(8.0 / stain_cell, 1.0))
-    conc_g = _Grid(np.minimum(conc, 1.0), ext[0] - stain_cell * 0, ext[2], stain_cell, stain_cell)
-    oil_g = _Grid(np.minimum(oil, 1.0), ext[0], ext[2], stain_cell, stain_cell)
+    conc = np.minimum(conc, 1.0)
+    conc_g = _Grid(conc, ext[0], ext[2], stain_cell, stain_cell)
+    stain_g = _Grid(np.dstack([conc, np.minimum(oil, 1.0)]), ext[0], ext[2], stain_cell, stain_cell)
+    del conc, oil
+    gy_, gx_ = np.mgrid[0:mot1.data.shape[0], 0:mot1.data.shape[1]].astype(np.float32)
+    mott = _Grid(0.75 * mot1.data + 0.66 * mot2.sample(mot1.x0 + gx_ * mot1.cx, mot1.y0 + gy_ * mot1.cy),
+                 mot1.x0, mot1.y0, mot1.cx, mot1.cy)
     extra["stains"] = stains
 
     base = float(options.table_shade)
     if ro.table_texture:
-        img = base * (1.0 + ro.mottle_amplitude * (0.75 * mot1.sample(X, Y) + 0.66 * mot2.sample(X, Y))
-                      + ro.grain_amplitude * grain.sample(X, Y))
-        a = conc_g.sample(X, Y)
-        cshade = ro.concrete_shade * (1.0 + 0.06 * mot1.sample(X + 777.0, Y - 333.0) + 0.04 * grain.sample(Y, X))
-        img += a * (cshade - img)
-        img *= 1.0 - ro.oil_darkening * oil_g.sample(X, Y)
-        img = img.astype(np.float32)
+        m = mott.sample(X, Y)
+        gr = grain.sample(X, Y)
+        st = stain_g.sample(X, Y)
+        img = base * (1.0 + np.float32(ro.mottle_amplitude) * m + np.float32(ro.grain_amplitude) * gr)
+        cshade = np.float32(ro.concrete_shade) * (1.0 - 0.4 * np.float32(ro.mottle_amplitude) * m + 0.04 * gr)
+        img += st[..., 0] * (cshade - img)
+        img *= 1.0 - np.float32(ro.oil_darkening) * st[..., 1]
+        del m, gr, st, cshade
     else:
         img = np.full((H, W), base, np.float32)
-    del X, Y
 
     # ------------------------------------------------------------- texture
     def wear(P):
@@ -768,23 +816,27 @@ def render_realistic(design: Design, camera: Camera, corners: dict, options, rng
             profile_shadow[0] = _ProfileShadow(tops, slant, t, fac, pen_px, pen_px * gsd)
             shadow_info.append({"kind": "profiles", "inset_mm": {SIDE_NAMES[k]: w for k, w in ws.items()},
                                 "slant": slant.tolist(), "factor": fac, "penumbra_px": pen_px})
-        # shadows on the table (z = 0), each rendered as an exact soft polygon
-        ones = np.ones((H, W), np.float32)
-        mask = np.ones((H, W), np.float32)
+        # shadows on the table (z = 0), soft polygons in the table plane
         for s in shadows:
-            ones[:] = 1.0
-            render_faces(ones, [Face(_at_z(s.poly_mm, 0.0), s.factor, np.array([0, 0, -1.0]), "shadow")],
-                         camera, s.penumbra_px)
-            mask *= ones
+            bb = _bbox_px(camera, _at_z(s.poly_mm, 0.0), 5 * s.penumbra_px + 2)
+            if bb is None:
+                continue
+            x0, x1, y0, y1 = bb
+            cov = _poly_cover(X[y0:y1 + 1, x0:x1 + 1], Y[y0:y1 + 1, x0:x1 + 1], s.poly_mm, s.penumbra_mm)
+            img[y0:y1 + 1, x0:x1 + 1] *= 1.0 - np.float32(1.0 - s.factor) * cov
         ps = profile_shadow[0]
         if ps is not None:
-            ones[:] = 1.0
-            render_faces(ones, [Face(_at_z(top - ps.thickness_mm * ps.slant, 0.0), ps.factor, np.array([0, 0, -1.0]),
-                                     "shadow") for top in ps.tops_mm], camera, ps.penumbra_px)
-            mask *= ones
-        img *= mask
-        del ones, mask
+            polys = [top - ps.thickness_mm * ps.slant for top in ps.tops_mm]
+            bb = _bbox_px(camera, _at_z(np.concatenate(polys), 0.0), 5 * ps.penumbra_px + 2)
+            if bb is not None:
+                x0, x1, y0, y1 = bb
+                xs_, ys_ = X[y0:y1 + 1, x0:x1 + 1], Y[y0:y1 + 1, x0:x1 + 1]
+                free = np.ones(xs_.shape, np.float32)
+                for poly in polys:
+                    free *= 1.0 - _poly_cover(xs_, ys_, poly, ps.penumbra_mm)
+                img[y0:y1 + 1, x0:x1 + 1] *= 1.0 - np.float32(1.0 - ps.factor) * (1.0 - free)
     extra["shadows"] = shadow_info
+    del X, Y
 
     # -------------------------------------------------------------- magnets
     g = streams["magnets"]
@@ -942,7 +994,7 @@ def render_realistic(design: Design, camera: Camera, corners: dict, options, rng
                                  "poly_mm": poly.tolist(), "z_mm": z_axis, "min_distance_px": dmin})
         # lower layer first, then the upper one
     extra["rebar"] = bars
-    render_faces(img, bar_faces, camera, aa, texture=texture)
+    _render_bars(img, bar_faces, camera, aa, texture)
     render_faces(img, mag_high, camera, aa, texture=texture)
 
     # ------------------------------------------------------------ occluders
@@ -1048,6 +1100,42 @@ def render_realistic(design: Design, camera: Camera, corners: dict, options, rng
         ok, buf = cv2.imencode(".jpg", out, [cv2.IMWRITE_JPEG_QUALITY, q])
         out = cv2.imdecode(buf, cv2.IMREAD_GRAYSCALE)
     return out, _jsonable(extra), q
+
+
+def _render_bars(img, bar_faces, camera: Camera, sigma_px: float, texture) -> None:
+    """Draw rebar strips (horizontal rectangles) in order, through interpolated plane coordinates.
+
+    Cheaper than :func:`render_faces` for many long thin faces; the bars are clutter, kept
+    away from every measured edge, so the interpolated mapping (``table_coordinates``) is
+    accurate enough (far below 0.01 px for a smooth lens).
+    """
+    planes: dict[float, tuple] = {}
+    for f in bar_faces:
+        z = float(f.vertices_mm[0, 2])
+        if z not in planes:
+            planes[z] = table_coordinates(camera, z, 8)
+        XZ, YZ = planes[z]
+        bb = _bbox_px(camera, f.vertices_mm, 3.0 + 4.0 * sigma_px)
+        if bb is None:
+            continue
+        x0, x1, y0, y1 = bb
+        x, y = XZ[y0:y1 + 1, x0:x1 + 1], YZ[y0:y1 + 1, x0:x1 + 1]
+        e = f.extra
+        ax, d, n, r = e["axis"], e["dir"], e["normal"], e["radius"]
+        L = float(np.linalg.norm(f.vertices_mm[1, :2] - f.vertices_mm[0, :2]))
+        gsd = camera.gsd_mm(np.array([ax[0] + 0.5 * L * d[0], ax[1] + 0.5 * L * d[1], z]))
+        dx, dy = x - np.float32(ax[0]), y - np.float32(ax[1])
+        u = dx * np.float32(n[0]) + dy * np.float32(n[1])
+        s = dx * np.float32(d[0]) + dy * np.float32(d[1])
+        dist = np.minimum(np.minimum(r - np.abs(u), s), L - s) / np.float32(gsd)
+        alpha = _coverage(dist, sigma_px)
+        sel = alpha > 0
+        if not np.any(sel):
+            continue
+        P = np.column_stack([x[sel], y[sel], np.full(int(sel.sum()), z, np.float32)]).astype(np.float64)
+        region = img[y0:y1 + 1, x0:x1 + 1]
+        shade = texture(f, P)
+        region[sel] += alpha[sel] * (shade - region[sel])
 
 
 def _face_side(face: Face, inner, outer) -> int | None:
