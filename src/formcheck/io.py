@@ -152,7 +152,7 @@ def read_camera(path) -> Camera:
     p = _need_file(path, "camera file", CameraError)
     try:
         fs = cv2.FileStorage(str(p), cv2.FILE_STORAGE_READ | cv2.FILE_STORAGE_FORMAT_YAML)
-    except cv2.error:
+    except (cv2.error, SystemError):
         raise CameraError(f"camera file is not OpenCV FileStorage YAML: {p}") from None
     if not fs.isOpened():
         raise CameraError(f"camera file cannot be opened as OpenCV FileStorage YAML: {p}")

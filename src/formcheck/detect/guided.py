@@ -76,6 +76,10 @@ class GuidedParams:
     systematic_px : float
         Standard uncertainty of the edge estimator's bias (pixel locking, blur asymmetry),
         pixels; added to each side's offset and not reduced by averaging.
+    edge_on_px, edge_on_bias_px : float
+        When the vertical face below a measured edge appears narrower than ``edge_on_px``
+        pixels, its far edge pulls the estimate; the offset's standard uncertainty is raised by
+        up to ``edge_on_bias_px`` pixels (linearly, full at zero width).
     """
 
     polarity: str = "auto"
@@ -90,6 +94,8 @@ class GuidedParams:
     corner_reach: float = 0.12
     max_rms_px: float = 0.75
     systematic_px: float = 0.02
+    edge_on_px: float = 6.0
+    edge_on_bias_px: float = 0.4
 
 
 @dataclass(frozen=True)
@@ -304,7 +310,7 @@ def _fine_side(gray, camera, band: _Band, z, gsd, coarse: _Coarse, s: int, p: Gu
     return u, vc + t_edge, ok
 
 
-def _sample_gradient(gray, px_x, px_y, sigma_px: float = 1.0):
+def _sample_gradient(gray, px_x, px_y, sigma_px: float = 0.7):
     """Image gradient (per pixel) of the Gaussian-smoothed image, bilinearly sampled at float positions."""
     H, W = gray.shape
     pad = int(np.ceil(3 * sigma_px)) + 3
@@ -435,6 +441,7 @@ def detect(gray: np.ndarray, camera: Camera, design: Design, **params) -> Detect
         cov = np.zeros((8, 8))
         sides, pts_px, reasons, warnings = [], [], [], []
         seen_ends = np.zeros((4, 2), bool)
+        warnings_side: list[str] = []
         for i, band in enumerate(bands):
             cs = coarse[c.id][i][s]
             if cs is None:
@@ -470,13 +477,16 @@ def detect(gray: np.ndarray, camera: Camera, design: Design, **params) -> Detect
             seen_ends[i, 1] = u[inl].max() >= band.length - reach
             x[2 * i:2 * i + 2] = fit["beta"]
             cov[2 * i:2 * i + 2, 2 * i:2 * i + 2] = fit["cov"]
-            # the estimator's bias does not average out along the side: a systematic floor on the
-            # offset, applied at the side's middle (a = v(u) - b·u, so the term maps into a and b)
-            sys2 = (p.systematic_px * gsd) ** 2
-            um = 0.5 * band.length
-            Jsys = np.array([1.0, 0.0])
-            cov[2 * i:2 * i + 2, 2 * i:2 * i + 2] += sys2 * np.outer(Jsys, Jsys)
-            del um
+            # the estimator's bias does not average out along the side: a systematic floor on its offset
+            cov[2 * i, 2 * i] += (p.systematic_px * gsd) ** 2
+            d_face = _face_width_px(camera, band, z, c.is_opening)
+            if d_face is not None and d_face < p.edge_on_px:
+                # the face below the edge is seen nearly edge-on: its bottom edge (opposite polarity)
+                # lies within the blur and pulls the estimate; the pull reaches ~0.6 px (docs/detector.md)
+                bias = p.edge_on_bias_px * (1.0 - d_face / p.edge_on_px) * gsd
+                cov[2 * i, 2 * i] += bias**2
+                warnings_side.append(f"side {names[i]}: its inner face is seen nearly edge-on ({d_face:.1f} px wide); "
+                                     f"uncertainty raised by {2 * bias:.2f} mm")
             P = band.start + u[inl][:, None] * band.d + v[inl][:, None] * band.m
             pts_px.append(camera.project(to_3d(P[:: max(1, len(P) // 400)], z)))
         # corner i joins side i-1 (its end) and side i (its start)
@@ -485,6 +495,7 @@ def detect(gray: np.ndarray, camera: Camera, design: Design, **params) -> Detect
         for i in np.nonzero(~corners_seen)[0]:
             warnings.append(f"{label} corner {('TL', 'TR', 'BR', 'BL')[i]} not seen: its position is extrapolated "
                             "from the sides")
+        diag.setdefault("notes", []).extend(warnings_side)
         if reasons:
             contours[c.id] = ContourMeasurement(c.id, reason="; ".join(reasons), sides=tuple(sides),
                                                 corners_seen=corners_seen, edge_points_px=tuple(pts_px),
@@ -494,6 +505,19 @@ def detect(gray: np.ndarray, camera: Camera, design: Design, **params) -> Detect
                                                 corners_seen=corners_seen, edge_points_px=tuple(pts_px),
                                                 warnings=tuple(warnings))
     return Detection("guided", contours, diagnostics=diag)
+
+
+def _face_width_px(camera: Camera, band: _Band, z: float, is_opening: bool) -> float | None:
+    """Apparent width (px) of the vertical face below a side's measured edge, None when hidden."""
+    mid = band.start + 0.5 * band.length * band.d
+    C = camera.centre_table_mm
+    # the concrete-side face is visible when the camera is on the concrete side of the edge
+    if (C[:2] - mid) @ band.m >= 0:
+        return None
+    q = camera.project(np.array([[mid[0], mid[1], z], [mid[0], mid[1], 0.0]]))
+    n_px = camera.project(to_3d((mid + band.m)[None], z))[0] - q[0]
+    n_px /= max(np.linalg.norm(n_px), 1e-12)
+    return float(abs((q[1] - q[0]) @ n_px))
 
 
 def _ref(contour: Contour):

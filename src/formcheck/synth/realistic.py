@@ -179,8 +179,9 @@ class RealisticOptions:
     residue_clear_mm : float
         Closest approach of residue to the inner top edge, mm.
     edge_clear_mm : float
-        Half-width of the band around the inner top edge where textures are constant across
-        the edge and magnets never reach, mm.
+        Half-width of the band around the inner top edge where the formwork textures are the
+        same on both sides of the edge (they vary along the side only), mm; magnets stay 5 mm
+        farther away.
     light_range : (float, float)
         Multiplicative light gradient from one side of the image to the other.
     vignetting : float
@@ -241,8 +242,8 @@ class RealisticOptions:
     profile_shadow_darkening: Range = (0.55, 0.8)
     formwork_texture: bool = True
     profile_residue: bool = True
-    residue_clear_mm: float = 15.0
-    edge_clear_mm: float = 5.0
+    residue_clear_mm: float = 20.0
+    edge_clear_mm: float = 12.0
     light_range: Range = (0.8, 1.15)
     vignetting: float = 0.12
     occluders: tuple[Occluder, ...] = ()
@@ -683,28 +684,33 @@ def render_realistic(design: Design, camera: Camera, corners: dict, options, rng
         base_kind = kind[:-6] if kind.endswith("_skirt") else kind
         if base_kind == "plotter":
             s *= (0.93 + 0.05 * wear(P) - 0.12 * np.maximum(grain.sample(P[:, 0], P[:, 1]), 0)).astype(np.float32)
-        elif base_kind in ("profile_top", "box_top") and ro.formwork_texture:
+        elif base_kind.startswith("profile") and ro.formwork_texture and id(face) in face_side:
+            # Near the inner top edge (distance on the top face, depth on the vertical face below
+            # it, both < edge_clear_mm) the texture depends on the position along the side only,
+            # so it is the same on both sides of the edge; farther away it blends (smoothly,
+            # over 8 mm) into a 2-D texture with grain, residue and paste.
             side = face_side.get(id(face))
-            m = mot1.sample(P[:, 0] + 500.0, P[:, 1] + 500.0)
-            s *= (1.0 + 0.04 * m).astype(np.float32)
-            if side is not None:
+            along = (P[:, :2] - inner[side]) @ side_dir[side]
+            band = 1.0 + 0.05 * mot1.sample(along + 200.0, np.full(len(P), 50.0))
+            if base_kind == "profile_top":
                 dist = (P[:, :2] - inner[side]) @ side_n[side]  # 0 at the inner edge, pw at the outer
-                gr = grain.sample(P[:, 0] - 321.0, P[:, 1] + 123.0) * smoothstep((dist - ec) / 5.0)
-                s *= (1.0 + 0.04 * gr).astype(np.float32)
-                if ro.profile_residue:
-                    ra = conc_g.sample(P[:, 0] + 1234.0, P[:, 1] - 987.0) * smoothstep((dist - ro.residue_clear_mm) / 10.0)
-                    s += (ra * (ro.concrete_shade * 0.95 - s)).astype(np.float32)
-        elif base_kind in ("profile_inner", "profile_outer", "box_side") and ro.formwork_texture:
-            side = face_side.get(id(face))
-            if side is not None:
-                along = (P[:, :2] - inner[side]) @ side_dir[side]
+                full = (1.0 + 0.04 * mot1.sample(P[:, 0] + 500.0, P[:, 1] + 500.0)
+                        + 0.04 * grain.sample(P[:, 0] - 321.0, P[:, 1] + 123.0))
             else:
-                along = P[:, 0] + P[:, 1]
-            depth = np.maximum(P[:, 2] + t, 0.0)  # mm below the top edge
-            m = mot1.sample(along + 200.0, 3.0 * depth + 50.0)
-            s *= (1.0 + 0.05 * m).astype(np.float32)
-            paste = conc_g.sample(along * 0.5 - 700.0, depth * 2.0 + 300.0) * smoothstep((depth - 3 * ec) / 20.0)
-            s += (0.6 * paste * (ro.concrete_shade * 0.8 - s)).astype(np.float32)
+                dist = np.maximum(P[:, 2] + t, 0.0)  # depth below the top edge, mm
+                full = 1.0 + 0.05 * mot1.sample(along + 200.0, 3.0 * dist + 50.0)
+            w = smoothstep((dist - ec) / 8.0)
+            s *= ((1.0 - w) * band + w * full).astype(np.float32)
+            if base_kind == "profile_top" and ro.profile_residue:
+                ra = conc_g.sample(P[:, 0] + 1234.0, P[:, 1] - 987.0) * smoothstep((dist - ro.residue_clear_mm) / 10.0)
+                s += (ra * (ro.concrete_shade * 0.95 - s)).astype(np.float32)
+            elif base_kind == "profile_inner" and ro.profile_residue:
+                paste = conc_g.sample(along * 0.5 - 700.0, dist * 2.0 + 300.0) * smoothstep((dist - ec - 10.0) / 20.0)
+                s += (0.6 * paste * (ro.concrete_shade * 0.8 - s)).astype(np.float32)
+        elif base_kind.startswith(("box", "profile")) and ro.formwork_texture:
+            # a function of (x, y) only: equal on the box-out's top and on its vertical faces at
+            # their shared edge, and constant down each vertical face
+            s *= (1.0 + 0.04 * mot1.sample(P[:, 0] + 500.0, P[:, 1] + 500.0)).astype(np.float32)
         elif base_kind == "rebar":
             e = face.extra
             u = ((P[:, :2] - e["axis"]) @ e["normal"]) / e["radius"]

@@ -1,0 +1,88 @@
+"""Accuracy of the default detector on generated scenes, against ground truth."""
+
+import numpy as np
+import pytest
+
+from formcheck.deviation import deviation_vector
+from formcheck.detect import get_detector
+from formcheck.report import build_report
+from formcheck.synth import Deviations, SceneOptions, default_camera, generate
+from formcheck.tolerance import Tolerances
+
+
+def _errors(scene, detector="guided", **params):
+    det = get_detector(detector)(scene.image, scene.camera, scene.design, **params)
+    m = det.contours["outline"]
+    assert m.ok, m.reason
+    truth = np.array(scene.truth["corners_mm"]["outline"])
+    return deviation_vector(m.corners_mm, scene.design.outline.corners_mm) - deviation_vector(
+        truth, scene.design.outline.corners_mm), det
+
+
+def test_ideal_scene_sub_tenth_mm(ideal_scene):
+    err, det = _errors(ideal_scene)
+    assert np.all(np.abs(err[[8, 9]]) < 0.1), err  # width, height
+    assert np.all(np.abs(err[:4]) < 0.1), err  # offsets
+    assert np.all(np.abs(err[4:8]) < 0.005), err  # orientation, degrees
+    assert det.diagnostics["polarity"] == "rising"
+
+
+@pytest.mark.parametrize("dist, tilt", [((-0.12, 0.04, 0.0005, -0.0003, 0.0), (0.0, 0.0)), ((0, 0, 0, 0, 0), (8.0, 4.0))])
+def test_distortion_and_off_nadir(design, dist, tilt):
+    cam = default_camera(design, image_size=(1296, 972), dist=dist, tilt_deg=tilt)
+    sc = generate(design, cam, Deviations(offsets_mm=(0, 4, 0, 0), rotations_deg=(0, 0, 0, -1.2), placement_mm=(-35, 25)))
+    err, det = _errors(sc)
+    assert np.all(np.abs(err[4:8]) < 0.01), err
+    # where a profile's inner face is seen edge-on (camera above that side) the detector says so
+    # and widens U; elsewhere the error stays under 0.1 mm
+    rep = build_report(design, cam, det, Tolerances()).to_dict()
+    for k, name in enumerate(("top", "right", "bottom", "left")):
+        U = rep["sides"][name]["uncertainty"]["offset_mm"]
+        assert abs(err[k]) < max(0.1, U), (name, err[k], U)
+    for key, k in (("width", 8), ("height", 9)):
+        assert abs(err[k]) < max(0.1, rep[key]["uncertainty"]["U_mm"]), (key, err[k])
+
+
+def test_noise_keeps_accuracy(design, camera):
+    sc = generate(design, camera, Deviations(rotations_deg=(0.5, -0.8, 0.2, 1.5)), options=SceneOptions(noise=4.0, seed=2))
+    err, det = _errors(sc)
+    assert np.all(np.abs(err[[8, 9]]) < 0.3), err
+    assert np.all(np.abs(err[4:8]) < 0.02), err
+
+
+def test_wrong_polarity_forced_fails_loudly_or_differs(design, camera, ideal_scene):
+    # forcing the wrong polarity locks onto other edges: sizes are tens of mm off, never silently right
+    det = get_detector("guided")(ideal_scene.image, camera, design, polarity="falling")
+    m = det.contours["outline"]
+    if m.ok:
+        v = deviation_vector(m.corners_mm, design.outline.corners_mm)
+        assert abs(v[8]) > 10 or abs(v[9]) > 10
+
+
+def test_empty_table_is_not_found(design, camera):
+    img = np.full((camera.image_size[1], camera.image_size[0]), 120, np.uint8)
+    img = (img + np.random.default_rng(0).normal(0, 3, img.shape)).clip(0, 255).astype(np.uint8)
+    det = get_detector("guided")(img, camera, design)
+    assert det.reason is not None or not det.contours["outline"].ok
+
+
+def test_openings_are_measured():
+    from formcheck.design import Contour, rectangle_design
+    from formcheck.synth import OpeningDeviation
+
+    op = Contour("W1", np.array([[800, 400], [1400, 400], [1400, 1000], [800, 1000]], float), True)
+    d = rectangle_design(3000, 1500, 200, openings=[op])
+    cam = default_camera(d, image_size=(1296, 972))
+    sc = generate(d, cam, Deviations(offsets_mm=(0, 1, 0, 0)), openings={"W1": OpeningDeviation((3.0, -2.0), (1, 0, 0, 0.5))})
+    det = get_detector("guided")(sc.image, cam, d)
+    m = det.contours["W1"]
+    assert m.ok, m.reason
+    truth = np.array(sc.truth["corners_mm"]["W1"])
+    rep = build_report(d, cam, det, Tolerances()).to_dict()
+    o = rep["openings"][0]
+    t = sc.truth["openings"]["W1"]
+    # the camera is 100 mm beside the opening's right side: that face is seen edge-on, U covers it
+    assert abs(o["width"]["deviation_mm"] - t["width_deviation_mm"]) <= o["width"]["uncertainty"]["U_mm"]
+    assert abs(o["height"]["deviation_mm"] - t["height_deviation_mm"]) < 0.15
+    assert abs(o["position_y"]["deviation_mm"] - t["position_deviation_mm"][1]) < 0.15
+    assert np.max(np.abs(m.corners_mm - truth)[:, 1]) < 0.15
