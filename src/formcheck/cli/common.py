@@ -32,6 +32,25 @@ def parse_params(items) -> dict:
     return out
 
 
+def command_line() -> str:
+    """The command being run, rebuilt from click's context (argv is not the command in-process)."""
+    ctx = click.get_current_context()
+    parts = [ctx.command_path]
+    for prm in ctx.command.params:
+        v = ctx.params.get(prm.name)
+        if v in (None, False, ()) or prm.name == "help":
+            continue
+        if isinstance(prm, click.Argument):
+            parts.append(str(v))
+        elif prm.is_flag:
+            parts.append(prm.opts[-1])
+        elif isinstance(v, tuple):
+            parts += [x for item in v for x in (prm.opts[-1], str(item))]
+        else:
+            parts += [prm.opts[-1], str(v)]
+    return " ".join(parts)
+
+
 def _fmt(x, spec="+.2f"):
     return "-" if x is None else format(x, spec)
 

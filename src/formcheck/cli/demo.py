@@ -8,7 +8,7 @@ from pathlib import Path
 import click
 
 from . import run_guarded
-from .common import force_option, print_result
+from .common import command_line, force_option, print_result
 
 
 @click.command("demo")
@@ -24,6 +24,8 @@ def demo(outdir, kind, detector, force):
     camera 4.5 m above the table. Exits 0 when the job ran, whatever the verdict.
     """
 
+    cmd = command_line()
+
     def run():
         from .. import io as fio
         from ..overlay import draw_overlay
@@ -36,7 +38,7 @@ def demo(outdir, kind, detector, force):
                             realistic)
         paths = write_scene(scene, outdir, force)
         result = run_inspect(paths["image"], paths["design"], paths["camera"], detector=detector,
-                             command="formcheck " + " ".join(sys.argv[1:]))
+                             command=cmd)
         click.echo(f"scene written to {outdir}/ ({kind}); inspecting {paths['image']}\n")
         print_result(result)
         t = scene.truth

@@ -7,7 +7,7 @@ import sys
 import click
 
 from . import run_guarded
-from .common import force_option, parse_params, print_result
+from .common import command_line, force_option, parse_params, print_result
 
 
 @click.command("inspect")
@@ -40,12 +40,12 @@ def inspect(image, design_path, camera_path, json_out, overlay_out, detector, to
 
     Exit codes: 0 pass, 1 fail, 2 bad input or usage, 3 inconclusive.
     """
-    code = run_guarded(_run, image, design_path, camera_path, json_out, overlay_out, detector, tol_path,
+    code = run_guarded(_run, command_line(), image, design_path, camera_path, json_out, overlay_out, detector, tol_path,
                        markers_path, fixed_camera, params, quiet, force)
     sys.exit(code)
 
 
-def _run(image, design_path, camera_path, json_out, overlay_out, detector, tol_path, markers_path, fixed_camera,
+def _run(cmd, image, design_path, camera_path, json_out, overlay_out, detector, tol_path, markers_path, fixed_camera,
          params, quiet, force):
     from .. import io as fio
     from ..pipeline import inspect as run_inspect
@@ -63,7 +63,7 @@ def _run(image, design_path, camera_path, json_out, overlay_out, detector, tol_p
         extra["tolerances"] = {"path": tol_path, "sha256": fio.sha256_file(tol_path)}
     result = run_inspect(image, design_path, camera_path, detector=detector, tolerances=tol,
                          markers=markers_path, camera_moves=not fixed_camera, detector_params=parse_params(params),
-                         command="formcheck " + " ".join(sys.argv[1:]), extra_hashes=extra)
+                         command=cmd, extra_hashes=extra)
     if quiet:
         click.echo(f"{result.verdict}")
     else:

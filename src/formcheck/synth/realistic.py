@@ -696,16 +696,19 @@ def render_realistic(design: Design, camera: Camera, corners: dict, options, rng
                 dist = (P[:, :2] - inner[side]) @ side_n[side]  # 0 at the inner edge, pw at the outer
                 full = (1.0 + 0.04 * mot1.sample(P[:, 0] + 500.0, P[:, 1] + 500.0)
                         + 0.04 * grain.sample(P[:, 0] - 321.0, P[:, 1] + 123.0))
+                w = smoothstep((dist - ec) / 8.0)
             else:
+                # a vertical face is foreshortened (its whole height may span a few pixels), so
+                # it varies with depth only slowly, from edge_clear_mm over 30 % of its height
                 dist = np.maximum(P[:, 2] + t, 0.0)  # depth below the top edge, mm
-                full = 1.0 + 0.05 * mot1.sample(along + 200.0, 3.0 * dist + 50.0)
-            w = smoothstep((dist - ec) / 8.0)
+                full = 1.0 + 0.05 * mot1.sample(along + 200.0, dist + 50.0)
+                w = smoothstep((dist - ec) / (0.3 * t))
             s *= ((1.0 - w) * band + w * full).astype(np.float32)
             if base_kind == "profile_top" and ro.profile_residue:
                 ra = conc_g.sample(P[:, 0] + 1234.0, P[:, 1] - 987.0) * smoothstep((dist - ro.residue_clear_mm) / 10.0)
                 s += (ra * (ro.concrete_shade * 0.95 - s)).astype(np.float32)
             elif base_kind == "profile_inner" and ro.profile_residue:
-                paste = conc_g.sample(along * 0.5 - 700.0, dist * 2.0 + 300.0) * smoothstep((dist - ec - 10.0) / 20.0)
+                paste = conc_g.sample(along * 0.5 - 700.0, dist + 300.0) * smoothstep((dist - 0.5 * t) / (0.3 * t))
                 s += (0.6 * paste * (ro.concrete_shade * 0.8 - s)).astype(np.float32)
         elif base_kind.startswith(("box", "profile")) and ro.formwork_texture:
             # a function of (x, y) only: equal on the box-out's top and on its vertical faces at

@@ -1,0 +1,89 @@
+"""``formcheck validate``: the paper's protocol, in parallel, with a progress bar."""
+
+from __future__ import annotations
+
+import sys
+import time
+
+import click
+
+from . import run_guarded
+from .common import force_option
+
+
+@click.command("validate")
+@click.option("--out", "outdir", default="validate-output", show_default=True, type=click.Path(file_okay=False),
+              help="Folder for results.csv and results.json.")
+@click.option("--detector", type=click.Choice(["guided", "harris", "both"]), default="both", show_default=True)
+@click.option("--scene", type=click.Choice(["ideal", "realistic"]), default="ideal", show_default=True)
+@click.option("--subset", type=int, default=None, help="Run N cases drawn (seeded) from the 2401.")
+@click.option("--image-size", default="2592x1944", show_default=True, help="WIDTHxHEIGHT of the scenes, pixels.")
+@click.option("--jobs", type=int, default=None, help="Worker processes (default: all cores).")
+@click.option("--seed", default=0, show_default=True)
+@force_option
+def validate(outdir, detector, scene, subset, image_size, jobs, seed, force):
+    """Run the paper's quantitative protocol and print Table 1 beside the paper's.
+
+    7 values each of left/right side orientation (-1.5..1.5 deg), width and height
+    deviation (-15..15 mm): 2401 generated scenes, each inspected and compared with truth.
+    Errors: width/height in mm, orientations in degrees.
+    """
+    def run():
+        import csv
+        import io as _io
+        import os
+        from concurrent.futures import ProcessPoolExecutor
+        from pathlib import Path
+
+        import numpy as np
+
+        from .. import io as fio
+        from ..validate import ValidationSpec, grid, summarize, table_text
+        from .synth import _size
+
+        dets = ("guided", "harris") if detector == "both" else (detector,)
+        spec = ValidationSpec(scene=scene, image_size=_size(image_size), detectors=dets, seed=seed)
+        cases = list(enumerate(grid()))
+        if subset is not None:
+            if subset < 1:
+                raise click.BadParameter("--subset must be at least 1")
+            idx = np.random.default_rng(seed).choice(len(cases), size=min(subset, len(cases)), replace=False)
+            cases = [cases[i] for i in sorted(idx)]
+        out = Path(outdir)
+        csv_path, json_path = out / "results.csv", out / "results.json"
+        for p in (csv_path, json_path):
+            fio.check_output(p, force)
+        n_jobs = jobs or os.cpu_count() or 1
+        t0 = time.perf_counter()
+        rows = []
+        tasks = [(spec, i, c) for i, c in cases]
+        with click.progressbar(length=len(tasks), label=f"{len(tasks)} scenes ({scene})", file=sys.stderr) as bar:
+            if n_jobs == 1:
+                from ..validate import run_case
+
+                for t in tasks:
+                    rows += run_case(t)
+                    bar.update(1)
+            else:
+                from ..validate import run_case
+
+                with ProcessPoolExecutor(n_jobs) as ex:
+                    for r in ex.map(run_case, tasks, chunksize=4):
+                        rows += r
+                        bar.update(1)
+        elapsed = time.perf_counter() - t0
+        summary = summarize(rows)
+        click.echo(table_text(summary))
+        click.echo(f"\n{len(tasks)} scenes, {elapsed:.0f} s on {n_jobs} process(es)")
+        buf = _io.StringIO()
+        w = csv.DictWriter(buf, fieldnames=sorted({k for r in rows for k in r}))
+        w.writeheader()
+        w.writerows(rows)
+        fio.write_text(csv_path, buf.getvalue(), force)
+        fio.write_json(json_path, {"spec": {**spec.__dict__, "image_size": list(spec.image_size)},
+                                   "cases": len(tasks), "elapsed_s": elapsed, "jobs": n_jobs, "summary": summary},
+                       force)
+        click.echo(f"results {csv_path} {json_path}")
+        return 0
+
+    sys.exit(run_guarded(run))

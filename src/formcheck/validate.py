@@ -1,0 +1,132 @@
+"""The paper's quantitative protocol (its section 5.1, Table 1), on generated scenes.
+
+A grid of 7 values for each of: left side orientation, right side orientation, width and
+height deviation (7^4 = 2401 scenes). Width deviations move the right side, height deviations
+the bottom side; orientations rotate the left and right sides about their midpoints. Each
+scene is inspected and the measured deviations are compared with the truth.
+"""
+
+from __future__ import annotations
+
+import itertools
+from dataclasses import dataclass
+
+import numpy as np
+
+__all__ = ["PAPER_TABLE_1", "grid", "run_case", "summarize", "ValidationSpec"]
+
+#: The paper's Table 1: parameter -> (MAE, max, RMSE, std), mm or degrees.
+PAPER_TABLE_1 = {
+    "dw_mm": (0.99, 2.87, 1.16, 0.70),
+    "dh_mm": (1.12, 2.11, 1.17, 0.35),
+    "dol_deg": (0.019, 0.046, 0.022, 0.012),
+    "dor_deg": (0.020, 0.054, 0.024, 0.013),
+}
+ORIENT_VALUES_DEG = (-1.5, -1.0, -0.5, 0.0, 0.5, 1.0, 1.5)
+SIZE_VALUES_MM = (-15.0, -10.0, -5.0, 0.0, 5.0, 10.0, 15.0)
+
+
+@dataclass(frozen=True)
+class ValidationSpec:
+    """Scene settings shared by every case of a validation run."""
+
+    scene: str = "ideal"
+    image_size: tuple[int, int] = (2592, 1944)
+    width_mm: float = 3000.0
+    height_mm: float = 1500.0
+    thickness_mm: float = 200.0
+    camera_height_mm: float = 4500.0
+    detectors: tuple[str, ...] = ("guided", "harris")
+    seed: int = 0
+
+
+def grid() -> list[tuple[float, float, float, float]]:
+    """All (dol_deg, dor_deg, dw_mm, dh_mm) cases, 2401 of them."""
+    return list(itertools.product(ORIENT_VALUES_DEG, ORIENT_VALUES_DEG, SIZE_VALUES_MM, SIZE_VALUES_MM))
+
+
+_CACHE: dict = {}
+
+
+def _setup(spec: ValidationSpec):
+    key = spec
+    if key not in _CACHE:
+        from .design import rectangle_design
+        from .synth import default_camera
+
+        d = rectangle_design(spec.width_mm, spec.height_mm, spec.thickness_mm, panel_id="validate")
+        _CACHE[key] = (d, default_camera(d, image_size=spec.image_size, height_mm=spec.camera_height_mm))
+    return _CACHE[key]
+
+
+def run_case(args) -> list[dict]:
+    """Render one case and inspect it with each detector; one row per detector."""
+    spec, index, (dol, dor, dw, dh) = args
+    from .report import build_report
+    from .detect import get_detector
+    from .synth import Deviations, SceneOptions, generate
+    from .tolerance import Tolerances
+
+    d, cam = _setup(spec)
+    dev = Deviations(offsets_mm=(0.0, dw, dh, 0.0), rotations_deg=(0.0, dor, 0.0, dol))
+    sc = generate(d, cam, dev, options=SceneOptions(kind=spec.scene, seed=spec.seed * 100003 + index))
+    t = sc.truth
+    rows = []
+    for name in spec.detectors:
+        det = get_detector(name)(sc.image, cam, d)
+        rep = build_report(d, cam, det, Tolerances()).to_dict()
+        row = {"case": index, "detector": name, "dol_deg": dol, "dor_deg": dor, "dw_mm": dw, "dh_mm": dh,
+               "verdict": rep["verdict"]}
+        if rep["width"] is None:
+            row.update({"measured": False, "err_dw_mm": None, "err_dh_mm": None, "err_dol_deg": None,
+                        "err_dor_deg": None, "reason": "; ".join(rep["reasons"])[:200]})
+        else:
+            row.update({
+                "measured": True,
+                "err_dw_mm": rep["width"]["deviation_mm"] - t["width_deviation_mm"],
+                "err_dh_mm": rep["height"]["deviation_mm"] - t["height_deviation_mm"],
+                "err_dol_deg": rep["sides"]["left"]["orientation_deviation_deg"] - t["sides"]["left"]["orientation_deviation_deg"],
+                "err_dor_deg": rep["sides"]["right"]["orientation_deviation_deg"] - t["sides"]["right"]["orientation_deviation_deg"],
+                "U_dw_mm": rep["width"]["uncertainty"]["U_mm"] if rep["width"]["uncertainty"] else None,
+                "reason": "",
+            })
+        rows.append(row)
+    return rows
+
+
+def summarize(rows: list[dict]) -> dict:
+    """Per detector: MAE, max, RMSE, std of each error, and how many cases were measured."""
+    out = {}
+    for name in sorted({r["detector"] for r in rows}):
+        rs = [r for r in rows if r["detector"] == name]
+        ok = [r for r in rs if r["measured"]]
+        stats = {"cases": len(rs), "measured": len(ok)}
+        for key in ("dw_mm", "dh_mm", "dol_deg", "dor_deg"):
+            e = np.array([r[f"err_{key}"] for r in ok], float)
+            if len(e) == 0:
+                stats[key] = None
+                continue
+            stats[key] = {"mae": float(np.mean(np.abs(e))), "max": float(np.max(np.abs(e))),
+                          "rmse": float(np.sqrt(np.mean(e**2))), "std": float(np.std(e))}
+        out[name] = stats
+    return out
+
+
+def table_text(summary: dict) -> str:
+    """Table 1 layout, each detector beside the paper."""
+    lines = []
+    head = f"{'parameter':<10}{'source':<14}{'MAE':>10}{'max':>10}{'RMSE':>10}{'std':>10}"
+    lines.append(head)
+    lines.append("-" * len(head))
+    for key, unit in (("dw_mm", "mm"), ("dh_mm", "mm"), ("dol_deg", "deg"), ("dor_deg", "deg")):
+        fmt = ".3f" if unit == "mm" else ".4f"
+        p = PAPER_TABLE_1[key]
+        lines.append(f"{key:<10}{'paper':<14}" + "".join(f"{v:>10{fmt}}" for v in p))
+        for name, st in summary.items():
+            s = st.get(key)
+            label = f"{name} ({st['measured']}/{st['cases']})"
+            if s is None:
+                lines.append(f"{'':<10}{label:<14}{'not measured':>40}")
+            else:
+                lines.append(f"{'':<10}{label:<14}" + "".join(f"{s[m]:>10{fmt}}" for m in ("mae", "max", "rmse", "std")))
+    return "\n".join(lines)
