@@ -220,9 +220,10 @@ def board(charuco, chessboard, square_mm, marker_mm, dictionary, dpi, px_per_mm,
         m_px = int(round(margin * s))
         caption = f"formcheck {spec.describe()}"
         if m_px >= 20:
-            scale = 0.35 * m_px / 22.0
+            (tw1, _), _ = cv2.getTextSize(caption, cv2.FONT_HERSHEY_SIMPLEX, 1.0, 1)
+            scale = min(0.35 * m_px / 22.0, 0.9 * (img.shape[1] - 2 * m_px) / tw1)
             (tw, th), _ = cv2.getTextSize(caption, cv2.FONT_HERSHEY_SIMPLEX, scale, 1)
-            if tw < img.shape[1] - 2 * m_px:
+            if scale >= 0.3 and th < 0.5 * m_px:
                 y = img.shape[0] - max(2, (m_px - th) // 4)
                 cv2.putText(img, caption, (m_px, y), cv2.FONT_HERSHEY_SIMPLEX, scale, 128, max(1, int(scale)),
                             cv2.LINE_AA)
