@@ -132,12 +132,22 @@ def _sample(gray: np.ndarray, px_x: np.ndarray, px_y: np.ndarray) -> np.ndarray:
     return out
 
 
-def _band_pixels(camera: Camera, band: _Band, z: float, u, v):
-    """Pixel positions of the band grid (len(v), len(u)), exact at every node."""
-    U, V = np.meshgrid(u, v)
-    pts = band.start + U.ravel()[:, None] * band.d + V.ravel()[:, None] * band.m
-    px = camera.project(to_3d(pts, z))
-    return px[:, 0].reshape(U.shape), px[:, 1].reshape(U.shape)
+def _band_pixels(camera: Camera, band: _Band, z: float, u, v, node_mm: float = 10.0):
+    """Pixel positions of the band grid, shape (len(v), len(u)) each.
+
+    Exact projections on every column at v nodes ``node_mm`` apart, linear in between: over
+    10 mm the projection (distortion included) departs from linear by far less than 0.01 px.
+    """
+    n_nodes = max(2, int(np.ceil((v[-1] - v[0]) / node_mm)) + 1)
+    vn = np.linspace(v[0], v[-1], n_nodes)
+    U, VN = np.meshgrid(u, vn)
+    pts = band.start + U.ravel()[:, None] * band.d + VN.ravel()[:, None] * band.m
+    px = camera.project(to_3d(pts, z)).reshape(n_nodes, len(u), 2)
+    pos = np.interp(v, vn, np.arange(n_nodes))
+    i0 = np.clip(np.floor(pos).astype(int), 0, n_nodes - 2)
+    f = (pos - i0)[:, None, None]
+    out = px[i0] * (1 - f) + px[i0 + 1] * f
+    return out[..., 0], out[..., 1]
 
 
 def _profile_along(B: np.ndarray, row: float, slope_rows: np.ndarray, offs: np.ndarray) -> np.ndarray:
@@ -204,11 +214,14 @@ def _coarse_side(gray, camera, band: _Band, z, gsd, p: GuidedParams):
     B = _sample(gray, px, py)
     if np.all(np.isnan(B)):
         return {1: None, -1: None}, "outside the image"
-    B = np.where(np.isnan(B), np.nanmedian(B), B).astype(np.float64)
+    nan = np.isnan(B)
+    if nan.any():
+        B = np.where(nan, np.nanmedian(B), B)
+    B = B.astype(np.float64)
     G = np.diff(B, axis=0)  # grey levels per dv, located at v[:-1] + dv/2
     u_c = float(np.mean(u))
     du_range = max(u[-1] - u[0], 1.0)
-    ang_step = np.degrees(np.arctan(dv / du_range))
+    ang_step = np.degrees(np.arctan(3.0 * dv / du_range))  # a line may be off by 1.5 dv at the ends
     angles = np.arange(-p.max_angle_deg, p.max_angle_deg + ang_step / 2, ang_step)
     slopes = np.tan(np.radians(angles))
     strip_rows = int(round(p.strip_mm / dv))
@@ -227,18 +240,17 @@ def _coarse_side(gray, camera, band: _Band, z, gsd, p: GuidedParams):
         bins = np.floor((off + V) / dv).astype(int)
         okb = (bins >= 0) & (bins < int(2 * V / dv) + 1)
         nb = int(2 * V / dv) + 2
-        acc = np.zeros((len(slopes), nb))
         ja = np.repeat(np.arange(len(slopes))[:, None], len(rr), axis=1)
-        np.add.at(acc, (ja[okb], bins[okb]), 1.0)
-        acc = acc[:, :-1] + acc[:, 1:]  # a line may straddle two bins
+        acc = np.bincount((ja[okb] * nb + bins[okb]), minlength=len(slopes) * nb).reshape(len(slopes), nb).astype(float)
+        acc = acc[:, :-2] + acc[:, 1:-1] + acc[:, 2:]  # the angle step lets a line spread over three bins
         for _ in range(6):
             j, b = np.unravel_index(int(np.argmax(acc)), acc.shape)
             votes = acc[j, b]
             if votes < p.min_fraction_seen * 0.8 * Nu:
                 break
-            v0 = -V + (b + 1) * dv
+            v0 = -V + (b + 1.5) * dv
             # refine with the points near this line
-            near = np.abs(v_pt - (v0 + uu * slopes[j])) < 1.5 * dv
+            near = np.abs(v_pt - (v0 + uu * slopes[j])) < 2.5 * dv
             if near.sum() >= 3:
                 A_ = np.column_stack([np.ones(near.sum()), uu[near]])
                 (v0r, sl), *_ = np.linalg.lstsq(A_, v_pt[near], rcond=None)
@@ -342,13 +354,16 @@ def _robust_line(u, v, ok, gsd):
     X = np.column_stack([np.ones_like(uu), uu])
     w = np.ones_like(uu)
     floor = 0.05 * gsd
-    for _ in range(12):
+    for it in range(10):
+        w_old = w
         W = np.sqrt(w)
         beta, *_ = np.linalg.lstsq(X * W[:, None], vv * W, rcond=None)
         r = vv - X @ beta
         sig = max(1.4826 * np.median(np.abs(r[w > 0] - np.median(r[w > 0]))) if np.any(w > 0) else floor, floor)
         c = 4.685 * sig
         w = np.where(np.abs(r) < c, (1 - (r / c) ** 2) ** 2, 0.0)
+        if it > 2 and np.max(np.abs(w - w_old)) < 1e-3:
+            break
     inl = np.abs(r) < max(3.0 * sig, 0.25 * gsd)
     if inl.sum() < 5:
         return None
