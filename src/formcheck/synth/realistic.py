@@ -1024,8 +1024,12 @@ def render_realistic(design: Design, camera: Camera, corners: dict, options, rng
             else:
                 c = 0.5 if o.position == "middle" else float(o.position)
                 s0, s1 = max(0.0, c - 0.5 * f), min(1.0, c + 0.5 * f)
-            half = 0.5 * (s1 - s0) * L
-            mid = a + side_dir[i] * 0.5 * (s0 + s1) * L
+            # the occluder's chord on the edge line; at a corner it reaches 150 mm beyond it, so
+            # the corner itself is well covered (the part beyond is not on this side)
+            c0 = s0 - 150.0 / L if s0 <= 0.0 else s0
+            c1 = s1 + 150.0 / L if s1 >= 1.0 else s1
+            half = 0.5 * (c1 - c0) * L
+            mid = a + side_dir[i] * 0.5 * (c0 + c1) * L
             z = -t - 2.0
             shade = g.uniform(35, 70) if o.kind == "person" else g.uniform(40, 160)
             if o.kind == "person":
