@@ -268,7 +268,7 @@ def _side_stats(s) -> dict:
 def _diag(d: dict) -> dict:
     out = {}
     for k, v in d.items():
-        if isinstance(v, np.ndarray):
+        if isinstance(v, np.ndarray) or k == "timings_s":
             continue
         if isinstance(v, float):
             out[k] = _num(v)

@@ -407,6 +407,9 @@ def detect(gray: np.ndarray, camera: Camera, design: Design, **params) -> Detect
     -------
     Detection
     """
+    import time
+
+    t_start = time.perf_counter()
     p = GuidedParams(**params)
     if p.polarity not in ("auto", "rising", "falling"):
         from ..errors import InputError
@@ -425,6 +428,7 @@ def detect(gray: np.ndarray, camera: Camera, design: Design, **params) -> Detect
             res, why = _coarse_side(gray, camera, band, z, gsd, p)
             coarse[c.id].append(res)
 
+    t_coarse = time.perf_counter()
     # ---- polarity
     if p.polarity == "auto":
         costs = {}
@@ -519,6 +523,7 @@ def detect(gray: np.ndarray, camera: Camera, design: Design, **params) -> Detect
             contours[c.id] = ContourMeasurement(c.id, x=x, cov_x=cov, kind="lines", ref=_ref(c), sides=tuple(sides),
                                                 corners_seen=corners_seen, edge_points_px=tuple(pts_px),
                                                 warnings=tuple(warnings))
+    diag["timings_s"] = {"coarse search": t_coarse - t_start, "fine measurement + fits": time.perf_counter() - t_coarse}
     return Detection("guided", contours, diagnostics=diag)
 
 

@@ -1,0 +1,202 @@
+"""``make bench``: speed and accuracy figures, written to ``docs/benchmarks.md``.
+
+Run as ``python -m formcheck.bench --out docs/benchmarks.md``. Everything it reports it
+measures in this run on this machine; the full 2401-scene tables come from
+``formcheck validate`` result files when they are given (``--validation NAME=results.json``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+
+def _median_time(fn, n):
+    ts = []
+    for _ in range(n):
+        t = time.perf_counter()
+        fn()
+        ts.append(time.perf_counter() - t)
+    return statistics.median(ts), min(ts)
+
+
+def speed(kind: str, repeats: int) -> dict:
+    import cv2
+    import numpy as np
+
+    cv2.setNumThreads(1)
+    from . import io as fio
+    from .design import rectangle_design
+    from .detect import get_detector
+    from .pipeline import inspect
+    from .synth import Deviations, SceneOptions, default_camera, generate
+
+    d = rectangle_design(3000, 1500, 200, panel_id="bench")
+    cam = default_camera(d, image_size=(4000, 3000), dist=(-0.05, 0.02, 0, 0, 0))
+    sc = generate(d, cam, Deviations(offsets_mm=(1, 2, -1, 0), rotations_deg=(0.2, 0.4, 0, 0.1), placement_mm=(20, -15)),
+                  options=SceneOptions(kind=kind, noise=3.0 if kind == "ideal" else 0.0, seed=1))
+    tmp = Path(tempfile.mkdtemp(prefix="formcheck-bench-"))
+    img_path = tmp / "pallet.jpg"
+    ok, buf = cv2.imencode(".jpg", sc.image, [cv2.IMWRITE_JPEG_QUALITY, 90])
+    img_path.write_bytes(buf.tobytes())
+    fio.write_camera(tmp / "camera.yaml", cam)
+    fio.write_json(tmp / "design.json", d.to_dict())
+    out = {"image": f"{cam.image_size[0]}x{cam.image_size[1]} JPEG q90 ({kind} scene), {img_path.stat().st_size / 1e6:.1f} MB"}
+    # warm up
+    cv2.imread(str(img_path))
+    inspect(img_path, tmp / "design.json", tmp / "camera.yaml", command="bench")
+    out["imread_s"] = _median_time(lambda: cv2.imread(str(img_path)), repeats)
+    out["inspect_s"] = _median_time(lambda: inspect(img_path, tmp / "design.json", tmp / "camera.yaml", command="bench"),
+                                    repeats)
+    out["inspect_harris_s"] = _median_time(
+        lambda: inspect(img_path, tmp / "design.json", tmp / "camera.yaml", detector="harris", command="bench"),
+        max(3, repeats // 3))
+    # stages
+    st = {}
+    st["read + decode (grey)"] = _median_time(lambda: fio.read_image(img_path), repeats)
+    gray = fio.read_image(img_path)
+    st["hash inputs"] = _median_time(lambda: fio.sha256_file(img_path), repeats)
+    st["read design + camera"] = _median_time(lambda: (fio.read_design(tmp / "design.json"),
+                                                        fio.read_camera(tmp / "camera.yaml")), repeats)
+    det_fn = get_detector("guided")
+    det = det_fn(gray, cam, d)
+    st["detect (guided)"] = _median_time(lambda: det_fn(gray, cam, d), repeats)
+    sub = det.diagnostics.get("timings_s", {})
+    from .report import build_report
+    from .tolerance import Tolerances
+
+    st["deviations + uncertainty + verdict"] = _median_time(lambda: build_report(d, cam, det, Tolerances()), repeats)
+    from .overlay import draw_overlay
+
+    res = build_report(d, cam, det, Tolerances())
+    colour = cv2.imread(str(img_path))
+    st["overlay (not counted)"] = _median_time(lambda: draw_overlay(colour, res), max(3, repeats // 3))
+    out["stages_s"] = st
+    out["guided_substages_s"] = sub
+    out["cv2_threads"] = cv2.getNumThreads()
+    return out
+
+
+def startup(repeats: int) -> dict:
+    exe = Path(sys.executable).with_name("formcheck")
+    cmd = [str(exe), "inspect", "--help"] if exe.exists() else [sys.executable, "-m", "formcheck.cli", "inspect", "--help"]
+    t = _median_time(lambda: subprocess.run(cmd, capture_output=True, check=True), repeats)
+    imp = subprocess.run([sys.executable, "-X", "importtime", "-c", "import formcheck.cli.inspect"],
+                         capture_output=True, text=True).stderr.strip().splitlines()
+    return {"inspect_help_s": t, "command": " ".join(Path(c).name if i == 0 else c for i, c in enumerate(cmd)),
+            "import_lines": len(imp)}
+
+
+def accuracy(scene: str, n: int, image_size=(2592, 1944)) -> dict:
+    from concurrent.futures import ProcessPoolExecutor
+
+    import numpy as np
+
+    from .validate import ValidationSpec, grid, run_case, summarize
+
+    spec = ValidationSpec(scene=scene, image_size=image_size)
+    cases = list(enumerate(grid()))
+    idx = np.random.default_rng(0).choice(len(cases), size=min(n, len(cases)), replace=False)
+    tasks = [(spec, i, cases[i][1]) for i in sorted(idx)]
+    t = time.perf_counter()
+    rows = []
+    with ProcessPoolExecutor(os.cpu_count() or 1) as ex:
+        for r in ex.map(run_case, tasks, chunksize=4):
+            rows += r
+    return {"summary": summarize(rows), "cases": len(tasks), "elapsed_s": time.perf_counter() - t,
+            "verdicts": {d: {v: sum(1 for r in rows if r["detector"] == d and r["verdict"] == v)
+                             for v in ("pass", "fail", "inconclusive")} for d in spec.detectors}}
+
+
+def _fmt_s(t):
+    return f"{1000 * t[0]:.1f} ms (min {1000 * t[1]:.1f})"
+
+
+def render_md(sp: dict, su: dict, acc: dict, validations: dict) -> str:
+    from . import __version__
+    from .validate import table_text
+
+    import cv2
+    import numpy as np
+
+    L = ["# Benchmarks", "",
+         f"Written by `make bench` (`python -m formcheck.bench`), formcheck {__version__}, on "
+         f"{platform.machine()} with {os.cpu_count()} cores, Python {platform.python_version()}, "
+         f"OpenCV {cv2.__version__}, NumPy {np.__version__}, on {time.strftime('%Y-%m-%d')}. "
+         "Times are medians of repeated runs in one warm process; OpenCV limited to one thread.", "",
+         "## Speed: one 12 MP image", "",
+         f"Image: {sp['image']}.", "",
+         "| what | time |", "|---|---|",
+         f"| `cv2.imread` (colour, the reference) | {_fmt_s(sp['imread_s'])} |",
+         f"| `formcheck.inspect`, guided, decode included, overlay excluded | {_fmt_s(sp['inspect_s'])} |",
+         f"| `formcheck.inspect`, harris baseline | {_fmt_s(sp['inspect_harris_s'])} |", "",
+         f"Ratio inspect / imread: **{sp['inspect_s'][0] / sp['imread_s'][0]:.2f}** (requirement: at most 1.5).", "",
+         "Stages of the guided inspection:", "", "| stage | time |", "|---|---|"]
+    for k, v in sp["stages_s"].items():
+        L.append(f"| {k} | {_fmt_s(v)} |")
+    if sp.get("guided_substages_s"):
+        L += ["", "Inside the guided detector (one run):", "", "| sub-stage | time |", "|---|---|"]
+        for k, v in sp["guided_substages_s"].items():
+            L.append(f"| {k} | {1000 * v:.1f} ms |")
+    L += ["", "## Start-up", "", f"`{su['command']}`: {_fmt_s(su['inspect_help_s'])} (requirement: under 1 s).", ""]
+    L += ["## Accuracy on generated scenes", "",
+          "Errors of the measured deviations against the generator's truth, on the paper's protocol "
+          "(7 values each of left/right side orientation -1.5..1.5°, width and height deviation -15..15 mm), "
+          "5 MP camera 4.5 m above the table (about 1.5 mm per pixel), each detector beside the paper's Table 1. "
+          "`(measured/cases)`: scenes where the detector produced a measurement.", ""]
+    for scene, a in acc.items():
+        L += [f"### {scene} scenes: random subset of {a['cases']} cases ({a['elapsed_s']:.0f} s)", "", "```",
+              table_text(a["summary"]), "```", "",
+              "Verdicts: " + "; ".join(f"{d}: " + ", ".join(f"{k} {v}" for k, v in vv.items()) for d, vv in a["verdicts"].items()),
+              ""]
+    for name, path in validations.items():
+        data = json.loads(Path(path).read_text())
+        L += [f"### Full grid, {name}: {data['cases']} cases, {data['elapsed_s'] / 60:.1f} min on {data['jobs']} processes",
+              "", f"From `formcheck validate --scene {data['spec']['scene']}` ({path}).", "", "```",
+              table_text(data["summary"]), "```", ""]
+    return "\n".join(L) + "\n"
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__)
+    ap.add_argument("--out", default="docs/benchmarks.md")
+    ap.add_argument("--repeats", type=int, default=9)
+    ap.add_argument("--accuracy-cases", type=int, default=120)
+    ap.add_argument("--validation", action="append", default=[], metavar="NAME=results.json",
+                    help="Include a full `formcheck validate` result.")
+    ap.add_argument("--skip-accuracy", action="store_true")
+    a = ap.parse_args(argv)
+    sp = speed("realistic" if _has_realistic() else "ideal", a.repeats)
+    print(f"speed: imread {sp['imread_s'][0] * 1000:.1f} ms, inspect {sp['inspect_s'][0] * 1000:.1f} ms", file=sys.stderr)
+    su = startup(5)
+    acc = {}
+    if not a.skip_accuracy:
+        for scene in ("ideal", "realistic") if _has_realistic() else ("ideal",):
+            acc[scene] = accuracy(scene, a.accuracy_cases)
+            print(f"accuracy {scene}: done", file=sys.stderr)
+    vals = dict(v.split("=", 1) for v in a.validation)
+    text = render_md(sp, su, acc, vals)
+    Path(a.out).parent.mkdir(parents=True, exist_ok=True)
+    Path(a.out).write_text(text)
+    print(text)
+
+
+def _has_realistic() -> bool:
+    try:
+        from .synth import realistic  # noqa: F401
+
+        return True
+    except ImportError:
+        return False
+
+
+if __name__ == "__main__":
+    main()
