@@ -925,7 +925,7 @@ def render_realistic(design: Design, camera: Camera, corners: dict, options, rng
             tries += 1
             c = lo + 150 + g.random(2) * np.maximum(hi - lo - 300, 1.0)
             if g.random() < 0.6:
-                r, hgt, kind = g.uniform(30, 40), g.uniform(50, min(90, 0.8 * t)), "electrical_box"
+                r, hgt, kind = g.uniform(30, 40), min(90.0, 0.8 * t) * g.uniform(0.55, 1.0), "electrical_box"
             else:
                 r, hgt, kind = g.uniform(12, 20), g.uniform(0.4, 0.8) * t, "anchor"
             if g.random() < 0.5:
@@ -1010,7 +1010,7 @@ def render_realistic(design: Design, camera: Camera, corners: dict, options, rng
     g = streams["occluders"]
     occ_info = []
     cov = None
-    if ro.occluders and formwork:
+    if ro.occluders:
         occ_faces = []
         for o in ro.occluders:
             i = SIDE_NAMES.index(o.side)
