@@ -286,7 +286,7 @@ def parse_points_csv(text: str, source: str = "points file") -> tuple[np.ndarray
     if not vals:
         raise InputError(f"{source}: no points")
     a = np.array(vals, float)
-    return a[:, :2], a[:, 2:]
+    return np.ascontiguousarray(a[:, :2]), np.ascontiguousarray(a[:, 2:])
 
 
 def read_points(path) -> tuple[np.ndarray, np.ndarray]:

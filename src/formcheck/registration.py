@@ -304,8 +304,8 @@ def pose_covariance(camera: Camera, rvec, tvec_mm, points_table_mm, points_px, *
     """
     import cv2
 
-    obj = as_points3(points_table_mm)
-    img = as_points2(points_px)
+    obj = np.ascontiguousarray(as_points3(points_table_mm))
+    img = np.ascontiguousarray(as_points2(points_px))
     n_d = len(camera.dist_coeffs)
     p, J = cv2.projectPoints(obj, np.asarray(rvec, float), np.asarray(tvec_mm, float), camera.camera_matrix,
                              camera.dist_coeffs)
@@ -333,7 +333,10 @@ def _solve_pose(camera: Camera, obj: np.ndarray, img: np.ndarray, guess: Camera 
 
     K, D = camera.camera_matrix, camera.dist_coeffs
     starts = []
-    o32, i32 = obj.reshape(-1, 1, 3), img.reshape(-1, 1, 2)
+    # contiguous copies: OpenCV misreads some strided views (e.g. column slices of one array)
+    obj = np.ascontiguousarray(obj, dtype=np.float64)
+    img = np.ascontiguousarray(img, dtype=np.float64)
+    o32, i32 = obj.reshape(-1, 1, 3).copy(), img.reshape(-1, 1, 2).copy()
     methods = [cv2.SOLVEPNP_SQPNP]
     if np.ptp(obj[:, 2]) < 1e-6 * max(np.ptp(obj[:, :2]), 1.0):
         methods.append(cv2.SOLVEPNP_IPPE)
@@ -412,8 +415,8 @@ def pose_from_points(camera: Camera, points_px, points_table_mm, *, min_points: 
         With ``reason`` set (and no camera) when there are too few or collinear points or they
         do not fit; never raises for that.
     """
-    img = as_points2(points_px)
-    obj = as_points3(points_table_mm)
+    img = np.ascontiguousarray(as_points2(points_px))
+    obj = np.ascontiguousarray(as_points3(points_table_mm))
     if len(img) != len(obj):
         raise ValueError("points_px and points_table_mm must have the same length")
     need = max(4, int(min_points))

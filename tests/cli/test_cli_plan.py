@@ -1,0 +1,54 @@
+"""``formcheck plan`` in-process."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+from click.testing import CliRunner
+
+from formcheck.cli import cli
+
+BASE = ["plan", "--resolution", "4096x3000", "--pixel-um", "3.45", "--focal-mm", "8", "--height-mm", "4500",
+        "--panel-mm", "3000x1500", "--profile-height-mm", "200"]
+
+
+def _run(args):
+    return CliRunner().invoke(cli, args, catch_exceptions=False)
+
+
+def test_plan_table_and_json(tmp_path):
+    js = tmp_path / "plan.json"
+    r = _run([*BASE, "--pallet-mm", "4000x2000", "--json", str(js)])
+    assert r.exit_code == 0, r.output
+    for words in ("GSD on the table", "1.941 mm/px", "best orientation", "length along image width",
+                  "parallax at the panel's corner", "U (k=2) panel length", "model: edge point"):
+        assert words in r.output
+    d = json.loads(js.read_text())
+    assert d["gsd_table_mm"] == pytest.approx(4500 * 0.00345 / 8)
+    assert d["orientation"] == "length_along_image_width" and d["pallet_in_view"] is True
+    r = _run([*BASE, "--json", str(js)])
+    assert r.exit_code == 2 and "output file exists" in r.output
+
+
+def test_plan_sensor_size_equals_pitch():
+    a = _run(BASE)
+    b = _run([*[x for x in BASE if x not in ("--pixel-um", "3.45")], "--sensor-mm", "14.1312x10.35"])
+    assert a.exit_code == 0 and b.exit_code == 0
+    assert a.output.splitlines()[1] == b.output.splitlines()[1]
+
+
+@pytest.mark.parametrize("args, words", [
+    (["--resolution", "4096by3000"], "expected AxB"),
+    (["--height-mm", "100"], "the camera must be above the profiles' top"),
+    (["--sensor-mm", "10x8"], "exactly one of --pixel-um or --sensor-mm"),
+])
+def test_plan_bad_inputs(args, words):
+    base = list(BASE)
+    for k in range(0, len(args), 2):
+        if args[k] in base:
+            base[base.index(args[k]) + 1] = args[k + 1]
+        else:
+            base += args[k:k + 2]
+    r = _run(base)
+    assert r.exit_code == 2 and words in r.output

@@ -1,0 +1,132 @@
+"""``formcheck register`` in-process: markers, points, and bad inputs."""
+
+from __future__ import annotations
+
+import json
+
+import cv2
+import numpy as np
+import pytest
+from click.testing import CliRunner
+
+from formcheck.camera import Camera
+from formcheck.cli import cli
+from formcheck.design import rectangle_design
+from formcheck.io import read_camera, write_camera
+from formcheck.markers import Markers, markers_around
+from formcheck.registration import pose_change
+from formcheck.synth.boards import draw_markers
+from formcheck.synth.scene import default_camera
+
+
+@pytest.fixture(scope="module")
+def setup(tmp_path_factory):
+    d = tmp_path_factory.mktemp("reg")
+    truth = default_camera(rectangle_design(3000, 1500, 200), image_size=(1296, 972), dist=(-0.05, 0.01, 0, 0, 0),
+                           tilt_deg=(1.0, 2.0))
+    mk = markers_around((-250, -250, 3250, 1750), 180, per_side=1)
+    img = np.full((972, 1296), 120, np.float32)
+    draw_markers(img, truth, mk, blur_px=0.8)
+    img += np.random.default_rng(0).normal(0, 1.0, img.shape).astype(np.float32)
+    cv2.imwrite(str(d / "table.png"), np.clip(np.rint(img), 0, 255).astype(np.uint8))
+    intr = Camera(truth.image_size, truth.camera_matrix, truth.dist_coeffs,
+                  intrinsics_std=[0.3, 0.3, 0.4, 0.4, 1e-4, 1e-4, 1e-5, 1e-5, 1e-4])
+    write_camera(d / "intrinsics.yaml", intr)
+    (d / "markers.json").write_text(json.dumps(mk.to_dict()))
+    return d, truth, mk
+
+
+def _run(args):
+    return CliRunner().invoke(cli, args, catch_exceptions=False)
+
+
+def test_register_with_markers(setup, tmp_path):
+    d, truth, mk = setup
+    out = tmp_path / "camera.yaml"
+    js = tmp_path / "reg.json"
+    r = _run(["register", str(d / "table.png"), "--camera", str(d / "intrinsics.yaml"), "--markers",
+              str(d / "markers.json"), "--out", str(out), "--json", str(js)])
+    assert r.exit_code == 0, r.output
+    assert "markers: 8 of 8 found" in r.output and "RMS reprojection error" in r.output
+    cam = read_camera(out)
+    assert cam.has_pose and cam.pose_cov is not None and cam.intrinsics_std is not None
+    moved, deg = pose_change(truth, cam)
+    assert moved < 2.0 and deg < 0.01
+    rep = json.loads(js.read_text())
+    assert rep["ok"] and rep["markers_missing"] == [] and rep["rms_px"] < 0.2
+    r = _run(["register", str(d / "table.png"), "--camera", str(d / "intrinsics.yaml"), "--markers",
+              str(d / "markers.json"), "--out", str(out)])
+    assert r.exit_code == 2 and "output file exists" in r.output
+
+
+def test_register_with_points(setup, tmp_path):
+    d, truth, _ = setup
+    rng = np.random.default_rng(3)
+    xyz = np.column_stack([rng.uniform(0, 3000, 8), rng.uniform(0, 1500, 8), np.zeros(8)])
+    px = truth.project(xyz) + rng.normal(0, 0.1, (8, 2))
+    csv = tmp_path / "points.csv"
+    csv.write_text("u_px,v_px,x_mm,y_mm,z_mm\n" + "\n".join(",".join(f"{v:.4f}" for v in (*a, *b))
+                                                           for a, b in zip(px, xyz)) + "\n")
+    out = tmp_path / "camera.yaml"
+    r = _run(["register", str(d / "table.png"), "--camera", str(d / "intrinsics.yaml"), "--points", str(csv),
+              "--out", str(out)])
+    assert r.exit_code == 0, r.output
+    moved, deg = pose_change(truth, read_camera(out))
+    assert moved < 10 and deg < 0.1
+
+
+def _one_error_line(r):
+    lines = [ln for ln in r.output.splitlines() if ln.startswith("formcheck: error:")]
+    assert len(lines) == 1, r.output
+    return lines[0]
+
+
+def test_markers_file_with_wrong_corner_count(setup, tmp_path):
+    d, _, mk = setup
+    bad = mk.to_dict()
+    bad["markers"][1]["corners_mm"] = bad["markers"][1]["corners_mm"][:3]
+    p = tmp_path / "bad.json"
+    p.write_text(json.dumps(bad))
+    r = _run(["register", str(d / "table.png"), "--camera", str(d / "intrinsics.yaml"), "--markers", str(p),
+              "--out", str(tmp_path / "c.yaml")])
+    assert r.exit_code == 2
+    line = _one_error_line(r)
+    assert "markers[1].corners_mm" in line and "exactly 4 corners" in line
+
+
+def test_unknown_dictionary_in_markers_file(setup, tmp_path):
+    d, _, mk = setup
+    bad = mk.to_dict()
+    bad["dictionary"] = "DICT_5X5_999"
+    p = tmp_path / "bad.json"
+    p.write_text(json.dumps(bad))
+    r = _run(["register", str(d / "table.png"), "--camera", str(d / "intrinsics.yaml"), "--markers", str(p),
+              "--out", str(tmp_path / "c.yaml")])
+    assert r.exit_code == 2 and "dictionary: unknown ArUco dictionary" in _one_error_line(r)
+
+
+def test_too_few_markers_is_exit_2(setup, tmp_path):
+    d, truth, mk = setup
+    one = Markers(mk.dictionary, mk.ids[:1], mk.corners_mm[:1])
+    img = np.full((972, 1296), 120, np.float32)
+    draw_markers(img, truth, one)
+    cv2.imwrite(str(tmp_path / "one.png"), np.clip(img, 0, 255).astype(np.uint8))
+    r = _run(["register", str(tmp_path / "one.png"), "--camera", str(d / "intrinsics.yaml"), "--markers",
+              str(d / "markers.json"), "--out", str(tmp_path / "c.yaml")])
+    assert r.exit_code == 2
+    assert "no pose: 1 of the 8 markers found" in _one_error_line(r)
+    assert "missing 1, 2, 3, 4, 5, 6, 7" in r.output
+    assert not (tmp_path / "c.yaml").exists()
+
+
+def test_image_size_and_usage_errors(setup, tmp_path):
+    d, _, _ = setup
+    cv2.imwrite(str(tmp_path / "small.png"), np.zeros((100, 200), np.uint8))
+    r = _run(["register", str(tmp_path / "small.png"), "--camera", str(d / "intrinsics.yaml"), "--markers",
+              str(d / "markers.json"), "--out", str(tmp_path / "c.yaml")])
+    assert r.exit_code == 2 and "image is 200x100 but the camera file is for 1296x972" in _one_error_line(r)
+    r = _run(["register", str(d / "table.png"), "--camera", str(d / "intrinsics.yaml"), "--out", str(tmp_path / "c.yaml")])
+    assert r.exit_code == 2 and "exactly one of --markers or --points" in r.output
+    r = _run(["register", str(d / "table.png"), "--camera", str(tmp_path / "none.yaml"), "--markers",
+              str(d / "markers.json"), "--out", str(tmp_path / "c.yaml")])
+    assert r.exit_code == 2 and "camera file not found" in _one_error_line(r)
