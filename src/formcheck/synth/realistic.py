@@ -256,7 +256,12 @@ class RealisticOptions:
 
     @classmethod
     def from_overrides(cls, overrides: dict | None) -> "RealisticOptions":
-        """Defaults with ``overrides`` applied; unknown keys raise ValueError naming the key."""
+        """Defaults with ``overrides`` applied; unknown keys raise ValueError naming the key.
+
+        ``overrides`` may also be a :class:`RealisticOptions` (returned as is).
+        """
+        if isinstance(overrides, RealisticOptions):
+            return overrides
         overrides = dict(overrides or {})
         names = {f.name for f in fields(cls)}
         for key in overrides:
