@@ -246,22 +246,20 @@ def refine_marker_corners(gray: np.ndarray, camera: Camera, corners_px: np.ndarr
             lo = prof[:, :3].mean(axis=1)  # inside: the black border
             hi = prof[:, -3:].mean(axis=1)  # outside: the white surround
             level = 0.5 * (lo + hi)
-            pts = []
-            for j in range(m):
-                if hi[j] - lo[j] < 15:
-                    continue
-                above = prof[j] >= level[j]
-                idx = np.nonzero(above[1:] & ~above[:-1])[0]
-                if len(idx) == 0:
-                    continue
-                i = idx[np.argmin(np.abs(offs[idx]))]
-                a, b = prof[j, i], prof[j, i + 1]
-                f = (level[j] - a) / (b - a) if b != a else 0.5
-                sj = offs[i] + f * (offs[i + 1] - offs[i])
-                pts.append(q[j] + sj * n)
-            if len(pts) < 5:
+            # the upward crossing of the half level nearest the side's current position
+            above = prof >= level[:, None]
+            cross = above[:, 1:] & ~above[:, :-1]
+            dist = np.where(cross, np.abs(offs[:-1] + 0.125)[None, :], np.inf)
+            i = np.argmin(dist, axis=1)
+            good = np.isfinite(dist[np.arange(m), i]) & (hi - lo >= 15)
+            if good.sum() < 5:
                 return None
-            pts = np.asarray(pts)
+            j = np.nonzero(good)[0]
+            i = i[good]
+            a, b = prof[j, i], prof[j, i + 1]
+            f = np.where(b != a, (level[j] - a) / np.where(b != a, b - a, 1.0), 0.5)
+            sj = offs[i] + f * (offs[i + 1] - offs[i])
+            pts = q[j] + sj[:, None] * n[None, :]
             und = as_points2(cv2.undistortPoints(pts.reshape(-1, 1, 2), K, D, None, None,
                                                  criteria=(cv2.TERM_CRITERIA_COUNT | cv2.TERM_CRITERIA_EPS, 50, 1e-12)))
             mu = und.mean(axis=0)
