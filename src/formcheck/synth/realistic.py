@@ -178,6 +178,9 @@ class RealisticOptions:
         inner edge.
     residue_clear_mm : float
         Closest approach of residue to the inner top edge, mm.
+    profile_highlight : float
+        Relative strength of a specular streak along each profile top (a bright line parallel
+        to the side, at least ``edge_clear_mm`` + 12 mm from the inner edge); 0 for none.
     edge_clear_mm : float
         Half-width of the band around the inner top edge where the formwork textures are the
         same on both sides of the edge (they vary along the side only), mm; magnets stay 5 mm
@@ -243,6 +246,7 @@ class RealisticOptions:
     formwork_texture: bool = True
     profile_residue: bool = True
     residue_clear_mm: float = 20.0
+    profile_highlight: float = 0.12
     edge_clear_mm: float = 12.0
     light_range: Range = (0.8, 1.15)
     vignetting: float = 0.12
@@ -677,6 +681,11 @@ def render_realistic(design: Design, camera: Camera, corners: dict, options, rng
     shadows: list[_Shadow] = []
     profile_shadow: list = [None]
     face_side: dict[int, int] = {}
+    gf = streams["formwork"]
+    highlight = []  # per side: distance from the inner edge (mm), width (mm), strength (0..1)
+    for _ in range(4):
+        lo_h = ro.edge_clear_mm + 12.0
+        highlight.append((gf.uniform(lo_h, max(lo_h, pw - 8.0)), gf.uniform(2.5, 6.0), gf.uniform(0.3, 1.0)))
     ec = ro.edge_clear_mm
 
     def smoothstep(x):
@@ -709,6 +718,10 @@ def render_realistic(design: Design, camera: Camera, corners: dict, options, rng
                 full = 1.0 + 0.05 * mot1.sample(along + 200.0, dist + 50.0)
                 w = smoothstep((dist - ec) / (0.3 * t))
             s *= ((1.0 - w) * band + w * full).astype(np.float32)
+            if base_kind == "profile_top" and ro.profile_highlight > 0:
+                hl = highlight[side]
+                s *= (1.0 + ro.profile_highlight * hl[2] * w * (1.0 + 6.0 * (band - 1.0))
+                      * np.exp(-0.5 * ((dist - hl[0]) / hl[1]) ** 2)).astype(np.float32)
             if base_kind == "profile_top" and ro.profile_residue:
                 ra = conc_g.sample(P[:, 0] + 1234.0, P[:, 1] - 987.0) * smoothstep((dist - ro.residue_clear_mm) / 10.0)
                 s += (ra * (ro.concrete_shade * 0.95 - s)).astype(np.float32)
