@@ -964,7 +964,7 @@ def render_realistic(design: Design, camera: Camera, corners: dict, options, rng
     if formwork and ro.rebar:
         cover = _u(g, ro.rebar_cover_mm)
         z_level = -cover
-        for layer, (u_dir, v_side) in enumerate(((side_dir[0], 3), (side_dir[3] * -1.0, 0))):
+        for layer, u_dir in enumerate((side_dir[0], -side_dir[3])):  # along the top side, then the left side
             dia = _u(g, ro.rebar_diameter_mm)
             r = 0.5 * dia
             spacing = _u(g, ro.rebar_spacing_mm)
