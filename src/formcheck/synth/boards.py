@@ -28,7 +28,8 @@ from ..calibration import BoardSpec, board_texture
 from ..camera import Camera
 from ..markers import Markers, aruco_dictionary
 
-__all__ = ["render_board", "board_poses", "calibration_images", "draw_markers", "paint_plane_texture"]
+__all__ = ["render_board", "board_poses", "calibration_images", "draw_markers", "paint_plane_texture",
+           "normalized_grid"]
 
 
 def _plane_camera(camera: Camera, R_cam_plane: np.ndarray, t_cam_plane_mm: np.ndarray) -> Camera:
@@ -38,8 +39,20 @@ def _plane_camera(camera: Camera, R_cam_plane: np.ndarray, t_cam_plane_mm: np.nd
     return camera.with_pose(rvec.ravel(), np.asarray(t_cam_plane_mm, float).ravel())
 
 
+def normalized_grid(camera: Camera) -> np.ndarray:
+    """Normalized (undistorted) image coordinates of every pixel, shape (H, W, 2).
+
+    Depends only on the intrinsics and distortion: compute it once per camera and pass it to
+    :func:`render_board` / :func:`paint_plane_texture` to render many poses quickly.
+    """
+    W, H = camera.image_size
+    gx, gy = np.meshgrid(np.arange(W, dtype=float), np.arange(H, dtype=float))
+    return camera.normalized(np.column_stack([gx.ravel(), gy.ravel()])).reshape(H, W, 2)
+
+
 def paint_plane_texture(image: np.ndarray, cam_plane: Camera, texture: np.ndarray, H_tex_plane: np.ndarray,
-                        outline_plane_mm: np.ndarray, blur_px: float = 0.6) -> np.ndarray:
+                        outline_plane_mm: np.ndarray, blur_px: float = 0.6,
+                        normalized: np.ndarray | None = None) -> np.ndarray:
     """Composite a planar texture over an image, in place.
 
     Parameters
@@ -59,6 +72,8 @@ def paint_plane_texture(image: np.ndarray, cam_plane: Camera, texture: np.ndarra
         blurred transition).
     blur_px : float
         Optical blur (standard deviation) in pixels.
+    normalized : ndarray, shape (H, W, 2), optional
+        :func:`normalized_grid` of the camera, to skip undistorting every pixel again.
     """
     import cv2
 
@@ -80,42 +95,53 @@ def paint_plane_texture(image: np.ndarray, cam_plane: Camera, texture: np.ndarra
     y1 = min(int(np.ceil(px[:, 1].max() + pad)), H - 1)
     if x1 < x0 or y1 < y0:
         return image
-    gx, gy = np.meshgrid(np.arange(x0, x1 + 1, dtype=float), np.arange(y0, y1 + 1, dtype=float))
-    shape = gx.shape
-    pix = np.column_stack([gx.ravel(), gy.ravel()])
-    rays = cam_plane.rays_table(pix)
+    shape = (y1 - y0 + 1, x1 - x0 + 1)
+    if normalized is not None:
+        nx = normalized[y0:y1 + 1, x0:x1 + 1, 0]
+        ny = normalized[y0:y1 + 1, x0:x1 + 1, 1]
+    else:
+        gx, gy = np.meshgrid(np.arange(x0, x1 + 1, dtype=float), np.arange(y0, y1 + 1, dtype=float))
+        xy = cam_plane.normalized(np.column_stack([gx.ravel(), gy.ravel()]))
+        nx, ny = xy[:, 0].reshape(shape), xy[:, 1].reshape(shape)
+    # ray d = R^T (nx, ny, 1) in the plane frame; intersect with z = 0 from the centre C
     C = cam_plane.centre_table_mm
+    dx = R[0, 0] * nx + R[1, 0] * ny + R[2, 0]
+    dy = R[0, 1] * nx + R[1, 1] * ny + R[2, 1]
+    dz = R[0, 2] * nx + R[1, 2] * ny + R[2, 2]
     with np.errstate(divide="ignore", invalid="ignore"):
-        s = -C[2] / rays[:, 2]
+        s = -C[2] / dz
     valid = np.isfinite(s) & (s > 0)
-    s = np.where(valid, s, 0.0)
-    P = C[:2] + s[:, None] * rays[:, :2]
+    s[~valid] = 0.0
+    Px = C[0] + s * dx
+    Py = C[1] + s * dy
     Hm = np.asarray(H_tex_plane, float)
-    q = np.column_stack([P, np.ones(len(P))]) @ Hm.T
-    tu = q[:, 0] / q[:, 2]
-    tv_ = q[:, 1] / q[:, 2]
-    tu[~valid] = -1e6
-    tv_[~valid] = -1e6
-    mu = tu.reshape(shape)
-    mv = tv_.reshape(shape)
-    # local scale: texels per pixel (median over the valid part of the box)
-    gu_x = np.gradient(mu, axis=1)
-    gv_x = np.gradient(mv, axis=1)
-    gu_y = np.gradient(mu, axis=0)
-    gv_y = np.gradient(mv, axis=0)
-    scale = np.sqrt(0.5 * (gu_x**2 + gv_x**2 + gu_y**2 + gv_y**2))
-    ok = valid.reshape(shape) & np.isfinite(scale) & (scale < 1e5)
-    inside = ok & (mu > 0) & (mu < texture.shape[1] - 1) & (mv > 0) & (mv < texture.shape[0] - 1)
+    w = Hm[2, 0] * Px + Hm[2, 1] * Py + Hm[2, 2]
+    mu = (Hm[0, 0] * Px + Hm[0, 1] * Py + Hm[0, 2]) / w
+    mv = (Hm[1, 0] * Px + Hm[1, 1] * Py + Hm[1, 2]) / w
+    mu[~valid] = -1e6
+    mv[~valid] = -1e6
+    # local scale: texels per pixel (median over the valid part of the box, on a coarse grid)
+    st = max(1, min(shape) // 64)
+    su, sv, sval = mu[::st, ::st], mv[::st, ::st], valid[::st, ::st]
+    scale = np.sqrt(0.5 * (np.gradient(su, axis=1) ** 2 + np.gradient(sv, axis=1) ** 2
+                           + np.gradient(su, axis=0) ** 2 + np.gradient(sv, axis=0) ** 2)) / st \
+        if min(su.shape) > 1 else np.full(su.shape, np.nan)
+    inside = sval & np.isfinite(scale) & (scale < 1e5) & (su > 0) & (su < texture.shape[1] - 1) \
+        & (sv > 0) & (sv < texture.shape[0] - 1)
     if not np.any(inside):
-        return image
+        inside_full = valid & (mu > 0) & (mu < texture.shape[1] - 1) & (mv > 0) & (mv < texture.shape[0] - 1)
+        if not np.any(inside_full):
+            return image
+        g1 = np.hypot(*np.gradient(mu)) if min(shape) > 1 else np.ones(shape)
+        scale, inside = g1, inside_full & np.isfinite(g1)
     texels_per_px = float(np.median(scale[inside]))
     sigma_tex = np.sqrt(max(blur_px, 0.0) ** 2 + 1.0 / 12.0) * texels_per_px
     tex = np.asarray(texture, np.float32)
     mask = np.ones_like(tex)
     if sigma_tex > 0.3:
         k = int(2 * np.ceil(3.5 * sigma_tex) + 1)
-        # blur with a replicated border for the texture and a zero border for the mask, so that
-        # the texture's outer edge blurs into the background like any other edge
+        # blur the premultiplied texture and its coverage with zero borders, so that the
+        # texture's outer edge blurs into the background like any other edge
         padw = k
         tex_p = cv2.copyMakeBorder(tex * mask, padw, padw, padw, padw, cv2.BORDER_CONSTANT, value=0)
         mask_p = cv2.copyMakeBorder(mask, padw, padw, padw, padw, cv2.BORDER_CONSTANT, value=0)
@@ -137,7 +163,7 @@ def paint_plane_texture(image: np.ndarray, cam_plane: Camera, texture: np.ndarra
 
 def render_board(camera: Camera, spec: BoardSpec, rvec, tvec_mm, *, blur_px: float = 0.7, noise: float = 0.0,
                  background: float = 90.0, black: float = 25.0, white: float = 225.0, margin_mm: float | None = None,
-                 texel_mm: float | None = None, rng=None) -> np.ndarray:
+                 texel_mm: float | None = None, rng=None, normalized: np.ndarray | None = None) -> np.ndarray:
     """Render one image of a calibration board.
 
     Parameters
@@ -158,6 +184,8 @@ def render_board(camera: Camera, spec: BoardSpec, rvec, tvec_mm, *, blur_px: flo
         Texture resolution (default: square / 120).
     rng : numpy Generator, optional
         For the noise.
+    normalized : ndarray, shape (H, W, 2), optional
+        :func:`normalized_grid` of ``camera`` (speeds up rendering many poses).
 
     Returns
     -------
@@ -179,7 +207,7 @@ def render_board(camera: Camera, spec: BoardSpec, rvec, tvec_mm, *, blur_px: flo
     R, _ = cv2.Rodrigues(np.asarray(rvec, float).reshape(3))
     cam = _plane_camera(camera, R, tvec_mm)
     img = np.full((H, W), background, np.float32)
-    paint_plane_texture(img, cam, tex, Hm, outline, blur_px)
+    paint_plane_texture(img, cam, tex, Hm, outline, blur_px, normalized)
     if noise > 0:
         rng = np.random.default_rng(0) if rng is None else rng
         img += rng.normal(0.0, noise, img.shape).astype(np.float32)
@@ -263,9 +291,11 @@ def calibration_images(camera: Camera, spec: BoardSpec, n: int = 14, *, seed: in
         The images with their true ``T_cam_board``.
     """
     rng = np.random.default_rng(seed + 1)
+    grid = normalized_grid(camera)
     out = []
     for rvec, tvec in board_poses(camera, spec, n, seed=seed, **pose_kw):
-        out.append((render_board(camera, spec, rvec, tvec, blur_px=blur_px, noise=noise, rng=rng), rvec, tvec))
+        out.append((render_board(camera, spec, rvec, tvec, blur_px=blur_px, noise=noise, rng=rng, normalized=grid),
+                    rvec, tvec))
     return out
 
 
