@@ -13,7 +13,7 @@ from formcheck.design import rectangle_design
 from formcheck.errors import ImageError
 from formcheck.markers import Markers, markers_around
 from formcheck.registration import (PoseResult, centre_std_mm, detect_markers, pose_change, pose_covariance,
-                                    pose_from_markers, pose_from_points, refine_pose)
+                                    pose_from_points, refine_pose)
 from formcheck.synth.boards import draw_markers
 from formcheck.synth.scene import default_camera
 
