@@ -145,3 +145,18 @@ def test_board_image(tmp_path):
 def test_board_needs_a_resolution(tmp_path):
     r = _run(["board", "--chessboard", "9x6", "--square-mm", "25", "--out", str(tmp_path / "b.png")])
     assert r.exit_code == 2 and "exactly one of --dpi or --px-per-mm" in r.output
+
+
+def test_calibrate_chessboard(tmp_path, truth):
+    spec = BoardSpec("chessboard", (8, 6), 25.0)
+    for k, (im, _, _) in enumerate(calibration_images(truth, spec, 8, seed=4, fill=0.45)):
+        cv2.imwrite(str(tmp_path / f"c{k}.png"), im)
+    out = tmp_path / "cam.yaml"
+    r = _run(["calibrate", *sorted(str(p) for p in tmp_path.glob("c*.png")), "--chessboard", "8x6",
+              "--square-mm", "25", "--dist-coeffs", "4", "--out", str(out)])
+    assert r.exit_code == 0, r.output
+    # boards cut by the frame are rejected with the reason, and the edges are reported unseen
+    assert "whole board must be in view" in r.output and "warning: no board corners within" in r.output
+    cam = read_camera(out)
+    assert len(cam.dist_coeffs) == 4 and cam.intrinsics_std.shape == (8,)
+    assert cam.camera_matrix[0, 0] == pytest.approx(560.0, rel=2e-3)
