@@ -50,6 +50,18 @@ def normalized_grid(camera: Camera) -> np.ndarray:
     return camera.normalized(np.column_stack([gx.ravel(), gy.ravel()])).reshape(H, W, 2)
 
 
+def _monotonic_radius(dist) -> float:
+    """Normalized radius up to which the radial distortion maps radii monotonically."""
+    d = np.zeros(8)
+    d[:min(len(dist), 8)] = np.asarray(dist, float)[:8]
+    k1, k2, _p1, _p2, k3, k4, k5, k6 = d
+    r = np.linspace(0.0, 4.0, 4001)
+    r2 = r * r
+    rd = r * (1 + k1 * r2 + k2 * r2**2 + k3 * r2**3) / (1 + k4 * r2 + k5 * r2**2 + k6 * r2**3)
+    bad = np.nonzero(np.diff(rd) <= 0)[0]
+    return float(r[bad[0]]) if len(bad) else float("inf")
+
+
 def paint_plane_texture(image: np.ndarray, cam_plane: Camera, texture: np.ndarray, H_tex_plane: np.ndarray,
                         outline_plane_mm: np.ndarray, blur_px: float = 0.6,
                         normalized: np.ndarray | None = None) -> np.ndarray:
@@ -86,6 +98,7 @@ def paint_plane_texture(image: np.ndarray, cam_plane: Camera, texture: np.ndarra
     zc = dense @ R[2, :2] + tv[2]
     if np.all(zc <= 1e-6):
         return image
+    behind = bool(np.any(zc <= 1e-6))
     dense = dense[zc > 1e-6]
     px = cam_plane.project(np.column_stack([dense, np.zeros(len(dense))]))
     pad = 4.0 + 4.0 * blur_px
@@ -93,6 +106,12 @@ def paint_plane_texture(image: np.ndarray, cam_plane: Camera, texture: np.ndarra
     x1 = min(int(np.ceil(px[:, 0].max() + pad)), W - 1)
     y0 = max(int(np.floor(px[:, 1].min() - pad)), 0)
     y1 = min(int(np.ceil(px[:, 1].max() + pad)), H - 1)
+    # beyond the radius where the lens model stops being monotonic projections fold back, and a
+    # part behind the camera has no projection: then the bounding box is the whole frame
+    Xc = np.column_stack([dense, np.zeros(len(dense))]) @ R.T + tv
+    r_n = np.hypot(Xc[:, 0], Xc[:, 1]) / Xc[:, 2]
+    if behind or np.any(r_n > _monotonic_radius(cam_plane.dist_coeffs)):
+        x0, x1, y0, y1 = 0, W - 1, 0, H - 1
     if x1 < x0 or y1 < y0:
         return image
     shape = (y1 - y0 + 1, x1 - x0 + 1)
