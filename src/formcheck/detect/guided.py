@@ -243,6 +243,7 @@ def _coarse_side(gray, camera, band: _Band, z, gsd, p: GuidedParams):
         ja = np.repeat(np.arange(len(slopes))[:, None], len(rr), axis=1)
         acc = np.bincount((ja[okb] * nb + bins[okb]), minlength=len(slopes) * nb).reshape(len(slopes), nb).astype(float)
         acc = acc[:, :-2] + acc[:, 1:-1] + acc[:, 2:]  # the angle step lets a line spread over three bins
+        passing = []
         for _ in range(6):
             j, b = np.unravel_index(int(np.argmax(acc)), acc.shape)
             votes = acc[j, b]
@@ -258,9 +259,11 @@ def _coarse_side(gray, camera, band: _Band, z, gsd, p: GuidedParams):
                 v0r, sl = v0, slopes[j]
             lo = max(0, b - gap - 1)
             acc[:, lo:b + gap + 2] = -1
-            # profile test: beyond the edge, the profile's top face for strip_mm
+            # profile test: beyond the edge, the profile's top face for strip_mm; judged on the
+            # columns that support the line (an occluder over the rest must not decide it)
             row = (v0r - v[0]) / dv
-            prof = _profile_along(B, row, (u - u_c) * sl / dv, offs)
+            cols = np.unique(cc[near]) if near.sum() >= 3 else np.arange(Nu)
+            prof = _profile_along(B[:, cols], row, (u[cols] - u_c) * sl / dv, offs)
             if np.any(np.isnan(prof)):
                 continue
             inner = prof[: strip_rows + 1 - gap]
@@ -269,8 +272,9 @@ def _coarse_side(gray, camera, band: _Band, z, gsd, p: GuidedParams):
             step = s * (float(np.median(outer)) - lvl_in)
             worst = s * (float(np.percentile(outer, 10)) - lvl_in)
             if step >= p.min_contrast and worst >= 0.6 * step:
-                out[s] = _Coarse(float(v0r), float(sl), u_c, float(votes / Nu), step)
-                break
+                passing.append(_Coarse(float(v0r), float(sl), u_c, float(votes / Nu), step))
+        # the formwork edge is long and strongly contrasted: score support x step
+        out[s] = max(passing, key=lambda c: c.support * c.step) if passing else None
     return out, None
 
 
@@ -431,19 +435,8 @@ def detect(gray: np.ndarray, camera: Camera, design: Design, **params) -> Detect
     t_coarse = time.perf_counter()
     # ---- polarity
     if p.polarity == "auto":
-        costs = {}
-        for s in (1, -1):
-            found = [r[s] for r in coarse["outline"]]
-            if any(f is None for f in found):
-                costs[s] = np.inf
-                continue
-            x = np.array([[f.v0 - f.slope * f.u_c, f.slope] for f in found]).ravel()
-            ref = _ref(design.outline)
-            corners = lines_to_corners(x, *ref)
-            dv_ = deviation_vector(corners, design.outline.corners_mm)
-            costs[s] = abs(dv_[8]) + abs(dv_[9])
-        s = 1 if costs[1] <= costs[-1] else -1
-        diag["polarity_costs_mm"] = {"rising": float(costs[1]), "falling": float(costs[-1])}
+        s, why = _choose_polarity(design, camera, z, coarse["outline"], gsd, p)
+        diag["polarity_rule"] = why
     else:
         s = 1 if p.polarity == "rising" else -1
     diag["polarity"] = "rising" if s == 1 else "falling"
@@ -464,8 +457,9 @@ def detect(gray: np.ndarray, camera: Camera, design: Design, **params) -> Detect
         for i, band in enumerate(bands):
             cs = coarse[c.id][i][s]
             if cs is None:
-                reasons.append(f"side {names[i]}: no formwork edge found within ±{p.coarse_search_mm:g} mm of its "
-                               "design position")
+                reasons.append(f"side {names[i]}: no straight formwork edge over {100 * p.min_fraction_seen:.0f}% "
+                               f"of its length within ±{p.coarse_search_mm:g} mm of its design position "
+                               "(hidden, missing, or the panel is elsewhere)")
                 sides.append(SideStats(names[i], reason=reasons[-1]))
                 pts_px.append(np.zeros((0, 2)))
                 continue
@@ -525,6 +519,70 @@ def detect(gray: np.ndarray, camera: Camera, design: Design, **params) -> Detect
                                                 warnings=tuple(warnings))
     diag["timings_s"] = {"coarse search": t_coarse - t_start, "fine measurement + fits": time.perf_counter() - t_coarse}
     return Detection("guided", contours, diagnostics=diag)
+
+
+def _choose_polarity(design: Design, camera: Camera, z: float, coarse_outline: list, gsd: float, p: GuidedParams):
+    """Which way the formwork edge steps: +1 rising (formwork brighter), -1 falling.
+
+    Per side where both polarities found a candidate, the pair is explained by the geometry:
+    the bottom edge of a visible inner face lies at a predicted parallax inward of the top
+    edge (and steps the other way when the face is darker than both neighbours), and the
+    profile's outer edge lies outward. The side votes for the polarity whose candidate is the
+    top edge; otherwise for the clearly stronger step (the profile top is the most contrasted
+    straight edge about); otherwise, for the inner one (the other is the profile's outer edge).
+    The polarity whose coarse outline fits the design's size better wins; the votes decide when
+    both fit within 3 mm.
+    """
+    votes = 0.0
+    for band, res in zip(_bands(design.outline), coarse_outline):
+        r, f = res[1], res[-1]
+        if r is None or f is None:
+            continue
+        P = _parallax_mm(camera, band, z)
+        tol = max(4.0, 3.0 * max(1.0, 0.9 * gsd), 0.15 * abs(P or 0.0))
+        if P is not None and abs((f.v0 - r.v0) - P) < tol:
+            votes += 1.0  # the falling edge is the bottom of the face below a rising top edge
+        elif P is not None and abs((r.v0 - f.v0) - P) < tol:
+            votes -= 1.0
+        elif max(r.step, f.step) > 1.25 * min(r.step, f.step):
+            votes += 1.0 if r.step > f.step else -1.0  # the profile's top is the strongest edge about
+        else:
+            votes += 1.0 if r.v0 < f.v0 else -1.0  # as strong: the other one is the profile's outer edge
+    costs = {s_: _polarity_cost(design, [r[s_] for r in coarse_outline]) for s_ in (1, -1)}
+    if abs(costs[1] - costs[-1]) > 3.0 or votes == 0:
+        return (1 if costs[1] <= costs[-1] else -1), (f"fit to design (rising {costs[1]:.0f} mm, "
+                                                       f"falling {costs[-1]:.0f} mm)")
+    return (1 if votes > 0 else -1), f"edge geometry (vote {votes:+.0f})"
+
+
+def _parallax_mm(camera: Camera, band: _Band, z: float) -> float | None:
+    """Offset (band v, mm) of the bottom edge (z = 0) of the face below the measured edge,
+    seen on the measured plane; None when that face is hidden. Negative: toward the concrete."""
+    mid = band.start + 0.5 * band.length * band.d
+    C = camera.centre_table_mm
+    if (C[:2] - mid) @ band.m >= 0:
+        return None
+    q = camera.project(np.array([[mid[0], mid[1], 0.0]]))
+    back = camera.pixel_to_table(q, z)[0]
+    return float((back - mid) @ band.m)
+
+
+def _polarity_cost(design: Design, found: list) -> float:
+    """How badly a polarity's coarse outline disagrees with the design's size, mm.
+
+    Mean |width deviation| and |height deviation| over the pairs of opposite sides both found (a
+    placement error changes neither); infinite when no pair was found. The wrong polarity finds
+    the profiles' outer edges or their inner faces' bottom edges: tens of millimetres off.
+    """
+    x = np.array([[0.0, 0.0] if f is None else [f.v0 - f.slope * f.u_c, f.slope] for f in found]).ravel()
+    corners = lines_to_corners(x, *_ref(design.outline))
+    dv_ = deviation_vector(corners, design.outline.corners_mm)
+    terms = []
+    if found[1] is not None and found[3] is not None:
+        terms.append(abs(dv_[8]))
+    if found[0] is not None and found[2] is not None:
+        terms.append(abs(dv_[9]))
+    return float(np.mean(terms)) if terms else float("inf")
 
 
 def _face_width_px(camera: Camera, band: _Band, z: float, is_opening: bool) -> float | None:

@@ -29,6 +29,9 @@ class SceneOptions:
     noise : float
         Sensor noise standard deviation, grey levels (realistic scenes add their own).
     seed : int
+    shades : dict
+        Grey levels of the formwork faces for ideal scenes (keys ``top``, ``inner``, ``outer``,
+        ``box_top``, ``box_side``).
     """
 
     kind: str = "ideal"
@@ -37,6 +40,7 @@ class SceneOptions:
     noise: float = 0.0
     seed: int = 0
     table_shade: float = 120.0
+    shades: dict = field(default_factory=dict)
     realistic: dict = field(default_factory=dict)
 
 
@@ -76,7 +80,7 @@ def generate(design: Design, camera: Camera, deviations: Deviations = Deviations
     if options.kind != "ideal":
         raise ValueError(f"unknown scene kind {options.kind!r}")
     image = np.full((H, W), options.table_shade, np.float32)
-    faces = scene_faces(corners, design, camera, options.profile_width_mm)
+    faces = scene_faces(corners, design, camera, options.profile_width_mm, options.shades)
     render_faces(image, faces, camera, options.blur_px)
     if options.noise > 0:
         image += rng.normal(0.0, options.noise, image.shape).astype(np.float32)
