@@ -30,17 +30,18 @@ def as_points2(a) -> np.ndarray:
     """Return any OpenCV-style 2-D point array as ``(N, 2)`` float64.
 
     Accepts ``(N, 2)``, ``(N, 1, 2)``, ``(1, N, 2)``, ``(2,)`` and ``None`` (as ``(0, 2)``).
+    The result is C-contiguous: OpenCV misreads strided views (a column slice) silently.
     """
     if a is None:
         return np.zeros((0, 2))
-    return np.asarray(a, dtype=np.float64).reshape(-1, 2)
+    return np.ascontiguousarray(np.asarray(a, dtype=np.float64).reshape(-1, 2))
 
 
 def as_points3(a) -> np.ndarray:
     """Return any OpenCV-style 3-D point array as ``(N, 3)`` float64."""
     if a is None:
         return np.zeros((0, 3))
-    return np.asarray(a, dtype=np.float64).reshape(-1, 3)
+    return np.ascontiguousarray(np.asarray(a, dtype=np.float64).reshape(-1, 3))
 
 
 def _frozen(a, shape=None) -> np.ndarray:

@@ -22,7 +22,7 @@ from .errors import CameraError, DesignError, ImageError, InputError, OutputExis
 
 __all__ = [
     "read_image", "read_camera", "write_camera", "camera_to_yaml_text", "read_design", "read_json",
-    "write_json", "write_image", "sha256_file", "check_output", "write_text",
+    "write_json", "write_image", "sha256_file", "check_output", "write_text", "write_bytes",
 ]
 
 
@@ -63,13 +63,12 @@ def read_image(path, grayscale: bool = True) -> np.ndarray:
 
 
 def write_image(path, image: np.ndarray, force: bool = False, inputs=()) -> Path:
-    p = check_output(path, force, inputs)
+    p = Path(path)
     ext = p.suffix.lower() or ".png"
     ok, buf = cv2.imencode(ext, image)
     if not ok:
         raise InputError(f"cannot encode image as {ext}: {p}")
-    _atomic_write(p, buf.tobytes())
-    return p
+    return write_bytes(p, buf.tobytes(), force, inputs)
 
 
 # ------------------------------------------------------------------ outputs
@@ -100,10 +99,15 @@ def _atomic_write(p: Path, data: bytes) -> None:
         raise
 
 
-def write_text(path, text: str, force: bool = False, inputs=()) -> Path:
+def write_bytes(path, data: bytes, force: bool = False, inputs=()) -> Path:
+    """Write bytes atomically, refusing an input or (without ``force``) an existing file."""
     p = check_output(path, force, inputs)
-    _atomic_write(p, text.encode("utf-8"))
+    _atomic_write(p, data)
     return p
+
+
+def write_text(path, text: str, force: bool = False, inputs=()) -> Path:
+    return write_bytes(path, text.encode("utf-8"), force, inputs)
 
 
 def write_json(path, obj, force: bool = False, inputs=()) -> Path:

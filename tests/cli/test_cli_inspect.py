@@ -135,3 +135,24 @@ def test_synth_refuses_to_overwrite(tmp_path):
     assert r.exit_code == 0
     r = run("synth", tmp_path / "x", "--image-size", "640x480")
     assert r.exit_code == 2 and "--force" in r.output
+
+
+def test_synth_markers_then_inspect_with_markers(tmp_path):
+    out = tmp_path / "m"
+    r = run("synth", out, "--image-size", "1296x972", "--camera-height", "5200", "--markers", "110", "--noise", "1")
+    assert r.exit_code == 0, r.output
+    assert (out / "markers.json").exists()
+    r = run("inspect", out / "scene.png", "--design", out / "design.json", "--camera", out / "camera.yaml",
+            "--markers", out / "markers.json", "--json", tmp_path / "r.json")
+    assert r.exit_code == 0, r.output
+    rep = json.loads((tmp_path / "r.json").read_text())
+    assert rep["camera"]["pose_source"] == "markers" and rep["camera"]["moved_mm"] < 1.0
+    assert rep["provenance"]["inputs"]["markers"]["sha256"]
+    assert "camera pose from" in r.output
+
+
+def test_bad_markers_file(scene_dir, tmp_path):
+    m = tmp_path / "m.json"
+    m.write_text(json.dumps({"dictionary": "DICT_5X5_250", "markers": [{"id": 1, "corners_mm": [[0, 0, 0]] * 3}]}))
+    r = run(*_args(scene_dir, "--markers", m))
+    assert r.exit_code == 2 and "corners_mm" in r.output

@@ -31,8 +31,8 @@ def _size(text):
     return w, h
 
 
-def write_scene(scene, outdir, force: bool, image_format: str = "png", name: str = "scene") -> dict:
-    """Write image, camera file, design file and truth into ``outdir``; returns the paths."""
+def write_scene(scene, outdir, force: bool, image_format: str = "png", name: str = "scene", markers=None) -> dict:
+    """Write image, camera file, design file, truth (and markers file) into ``outdir``; returns the paths."""
     from .. import io as fio
 
     out = Path(outdir)
@@ -43,24 +43,27 @@ def write_scene(scene, outdir, force: bool, image_format: str = "png", name: str
     out.mkdir(parents=True, exist_ok=True)
     paths = {"image": out / f"{name}.{image_format}", "camera": out / "camera.yaml", "design": out / "design.json",
              "truth": out / "truth.json"}
+    if markers is not None:
+        paths["markers"] = out / "markers.json"
     for p in paths.values():
         fio.check_output(p, force)
     if image_format in ("jpg", "jpeg"):
         import cv2
 
         ok, buf = cv2.imencode(".jpg", scene.image, [cv2.IMWRITE_JPEG_QUALITY, scene.jpeg_quality or 92])
-        fio.write_text  # keep import used
-        paths["image"].write_bytes(buf.tobytes())
+        fio.write_bytes(paths["image"], buf.tobytes(), force)
     else:
         fio.write_image(paths["image"], scene.image, force)
     fio.write_camera(paths["camera"], scene.camera, force)
     fio.write_json(paths["design"], scene.design.to_dict(), force)
     fio.write_json(paths["truth"], scene.truth, force)
+    if markers is not None:
+        fio.write_json(paths["markers"], markers.to_dict(), force)
     return paths
 
 
 def build_scene(width, height, thickness, offsets, rotations, placement, camera_height, image_size, distortion,
-                tilt, kind, seed, noise, blur, profile_width, openings=(), realistic=None):
+                tilt, kind, seed, noise, blur, profile_width, openings=(), realistic=None, markers=None):
     from ..design import Contour, rectangle_design
     from ..synth import Deviations, SceneOptions, default_camera, generate
 
@@ -78,7 +81,7 @@ def build_scene(width, height, thickness, offsets, rotations, placement, camera_
                      placement_deg=placement[2] if len(placement) > 2 else 0.0)
     opts = SceneOptions(kind=kind, seed=seed, noise=noise, blur_px=blur, profile_width_mm=profile_width,
                         realistic=realistic or {})
-    return generate(design, cam, dev, options=opts)
+    return generate(design, cam, dev, options=opts, markers=markers)
 
 
 @click.command("synth")
@@ -104,9 +107,11 @@ def build_scene(width, height, thickness, offsets, rotations, placement, camera_
 @click.option("--blur", default=0.6, show_default=True, help="Optical blur σ, pixels.")
 @click.option("--seed", default=0, show_default=True, help="Random seed.")
 @click.option("--format", "image_format", type=click.Choice(["png", "jpg"]), default="png", show_default=True)
+@click.option("--markers", "marker_mm", default=0.0, show_default=True,
+              help="Put ArUco markers of this size (mm) on the table around the panel and write markers.json (0: none).")
 @force_option
 def synth(outdir, width, height, thickness, offsets, rotations, placement, openings, camera_height, image_size,
-          distortion, tilt, kind, profile_width, noise, blur, seed, image_format, force):
+          distortion, tilt, kind, profile_width, noise, blur, seed, image_format, marker_mm, force):
     """Render a synthetic pallet scene with known deviations into OUTDIR.
 
     Writes scene.png (or .jpg), camera.yaml, design.json and truth.json (the true corners
@@ -117,10 +122,16 @@ def synth(outdir, width, height, thickness, offsets, rotations, placement, openi
     pl = tuple(float(x) for x in placement.split(","))
 
     def run():
+        markers = None
+        if marker_mm > 0:
+            from ..markers import markers_around
+
+            m = 3 * marker_mm + profile_width
+            markers = markers_around((-m, -m, width + m, height + m), marker_mm, per_side=1)
         scene = build_scene(width, height, thickness, _floats(offsets, 4, "--offsets"),
                             _floats(rotations, 4, "--rotations"), pl, camera_height, _size(image_size), dist,
-                            _floats(tilt, 2, "--tilt"), kind, seed, noise, blur, profile_width, ops)
-        paths = write_scene(scene, outdir, force, image_format)
+                            _floats(tilt, 2, "--tilt"), kind, seed, noise, blur, profile_width, ops, markers=markers)
+        paths = write_scene(scene, outdir, force, image_format, markers=markers)
         for k, p in paths.items():
             click.echo(f"{k:<7} {p}")
         t = scene.truth

@@ -65,8 +65,13 @@ class Scene:
 
 
 def generate(design: Design, camera: Camera, deviations: Deviations = Deviations(),
-             openings: dict[str, OpeningDeviation] | None = None, options: SceneOptions = SceneOptions()) -> Scene:
-    """Render a scene of ``design`` built with ``deviations``, seen by ``camera``."""
+             openings: dict[str, OpeningDeviation] | None = None, options: SceneOptions = SceneOptions(),
+             markers=None) -> Scene:
+    """Render a scene of ``design`` built with ``deviations``, seen by ``camera``.
+
+    ``markers`` (a :class:`formcheck.markers.Markers`) are painted on the table: in ideal
+    scenes before the noise, in realistic ones over the finished image.
+    """
     corners = true_corners(design, deviations, openings)
     truth = truth_dict(design, corners, deviations, openings)
     W, H = camera.image_size
@@ -76,12 +81,21 @@ def generate(design: Design, camera: Camera, deviations: Deviations = Deviations
 
         img, extra, quality = render_realistic(design, camera, corners, options, rng)
         truth["scene"] = extra
+        if markers is not None:
+            from .boards import draw_markers
+
+            img = np.clip(np.rint(draw_markers(img.astype(np.float32), camera, markers, blur_px=options.blur_px)),
+                          0, 255).astype(np.uint8)
         return Scene(img, camera, design, truth, quality)
     if options.kind != "ideal":
         raise ValueError(f"unknown scene kind {options.kind!r}")
     image = np.full((H, W), options.table_shade, np.float32)
     faces = scene_faces(corners, design, camera, options.profile_width_mm, options.shades)
     render_faces(image, faces, camera, options.blur_px)
+    if markers is not None:
+        from .boards import draw_markers
+
+        draw_markers(image, camera, markers, blur_px=options.blur_px)
     if options.noise > 0:
         image += rng.normal(0.0, options.noise, image.shape).astype(np.float32)
     img = np.clip(np.rint(image), 0, 255).astype(np.uint8)
