@@ -41,9 +41,11 @@ def _polyline(camera, pts_mm, z, n=40):
     return camera.project(to_3d(np.concatenate(pts), z))
 
 
-def _text(img, txt, org, scale, colour, thick):
-    x, y = int(org[0]), int(org[1])
+def _text(img, txt, org, scale, colour, thick, centre=False):
     (w, h), base = cv2.getTextSize(txt, cv2.FONT_HERSHEY_SIMPLEX, scale, thick)
+    x, y = int(org[0]), int(org[1])
+    if centre:
+        x, y = int(org[0] - w / 2), int(org[1] + h / 2)
     x = int(np.clip(x, 2, img.shape[1] - w - 2))
     y = int(np.clip(y, h + 2, img.shape[0] - base - 2))
     cv2.rectangle(img, (x - 3, y - h - 3), (x + w + 3, y + base + 3), BLACK, -1)
@@ -120,10 +122,15 @@ def draw_overlay(image: np.ndarray, result: InspectionResult) -> np.ndarray:
                     p0, p1, acol = mid_px + out_px * L, mid_px, BLUE
                 cv2.arrowedLine(img, tuple(np.round(p0).astype(int)), tuple(np.round(p1).astype(int)), acol,
                                 thick + 1, cv2.LINE_AA, tipLength=0.3)
-                lab = mid_px + out_px * (L + 30 * s)
                 u = entry.get("uncertainty") or {}
                 txt = f"{off:+.1f} mm" + (f" ±{u['offset_mm']:.1f}" if u.get("offset_mm") is not None else "")
-                _text(img, txt, lab + [-60 * s, 0], fscale, acol if acol != BLUE else (255, 180, 90), ftk)
+                (tw, th), _ = cv2.getTextSize(txt, cv2.FONT_HERSHEY_SIMPLEX, fscale, ftk)
+                # beyond the arrow's outer end, clear of it
+                reach = abs(out_px[0]) * (tw / 2 + 8 * s) + abs(out_px[1]) * (th / 2 + 8 * s)
+                lab = mid_px + out_px * (L + reach + 6 * s)
+                if not (tw / 2 + 4 < lab[0] < W - tw / 2 - 4 and th + 4 < lab[1] < H - th - 4):
+                    lab = mid_px - out_px * (reach + 30 * s)  # no room outside the panel: inside it
+                _text(img, txt, lab, fscale, acol if acol != BLUE else (255, 180, 90), ftk, centre=True)
             if o_deg is not None:
                 along = cam.project(to_3d((a + 0.25 * (b - a))[None], z))[0]
                 inward = -cam.project(to_3d((mid + n_design[i] * 60)[None], z))[0] + mid_px
@@ -150,6 +157,7 @@ def _banner(img, result: InspectionResult, s: float, px_per_mm: float | None = N
                 max(2, int(round(2.5 * s))), cv2.LINE_AA)
     lines = list(result.reasons[:3])
     if px_per_mm:
-        lines.append(f"arrows: 1 mm = {px_per_mm:.0f} px; red out = oversize, blue in = undersize; yellow = design")
+        lines.append(f"arrows: side offset from its design position, 1 mm = {px_per_mm:.0f} px; red out = outward "
+                     "(oversize), blue in = inward (undersize); yellow = design outline")
     for k, line in enumerate(lines):
         _text(img, line[:140], (15 * s, h + (k + 1) * 32 * s), 0.55 * s, WHITE, max(1, int(round(1.2 * s))))

@@ -19,9 +19,10 @@ from .common import command_line, force_option, print_result
 def demo(outdir, kind, detector, force):
     """Generate a pallet scene with known deviations, inspect it, write the overlay and report.
 
-    The scene: a 3000 x 1500 x 200 mm panel, its right side 3 mm out and rotated 0.4°,
-    its bottom side 1.5 mm in, the panel 25 mm off its design position, seen by a 5 MP
-    camera 4.5 m above the table. Exits 0 when the job ran, whatever the verdict.
+    The scene: a 3000 x 1500 x 200 mm panel whose right side stands 3 mm out, whose bottom
+    side stands 1.5 mm in and is turned 1.3° (out of the 1° tolerance), the whole panel 25 mm
+    off its design position and turned 0.2°, seen by a 5 MP camera 4.5 m above a cluttered
+    pallet (realistic scene). Exits 0 when the job ran, whatever the verdict.
     """
 
     cmd = command_line()
@@ -33,7 +34,7 @@ def demo(outdir, kind, detector, force):
         from .synth import build_scene, write_scene
 
         realistic = {}
-        scene = build_scene(3000, 1500, 200, (0.0, 3.0, -1.5, 0.0), (0.0, 0.4, 0.0, 0.0), (25.0, -10.0, 0.2), 4500,
+        scene = build_scene(3000, 1500, 200, (0.0, 3.0, -1.5, 0.0), (0.0, 0.0, 1.3, 0.0), (25.0, -10.0, 0.2), 4500,
                             (2592, 1944), (-0.05, 0.02, 0, 0, 0), (0.0, 0.0), kind, 7, 0.0, 0.7, 60.0, (),
                             realistic)
         paths = write_scene(scene, outdir, force)
@@ -43,7 +44,7 @@ def demo(outdir, kind, detector, force):
         print_result(result)
         t = scene.truth
         click.echo(f"\ntruth: width {t['width_deviation_mm']:+.2f} mm, height {t['height_deviation_mm']:+.2f} mm, "
-                   f"right side {t['sides']['right']['orientation_deviation_deg']:+.3f}°")
+                   f"bottom side {t['sides']['bottom']['orientation_deviation_deg']:+.3f}°")
         out = Path(outdir)
         fio.write_json(out / "report.json", result.to_dict(), force)
         img = fio.read_image(paths["image"], grayscale=False)
