@@ -203,6 +203,7 @@ def _column_peaks(G: np.ndarray, thr: float, k: int = 6):
 
 def _coarse_side(gray, camera, band: _Band, z, gsd, p: GuidedParams):
     """Coarse candidate line of one side for each polarity: ({+1: _Coarse|None, -1: ...}, reason)."""
+    P = _parallax_mm(camera, band, z)
     V = p.coarse_search_mm
     dv = max(1.0, 0.9 * gsd)
     margin = min(V, 0.25 * band.length)
@@ -273,6 +274,26 @@ def _coarse_side(gray, camera, band: _Band, z, gsd, p: GuidedParams):
             worst = s * (float(np.percentile(outer, 10)) - lvl_in)
             if step >= p.min_contrast and worst >= 0.6 * step:
                 passing.append(_Coarse(float(v0r), float(sl), u_c, float(votes / Nu), step))
+        if P is not None and len(passing) > 1 and abs(P) > 2 * max(4.0, 3.0 * dv):
+            # a visible inner face whose bottom edge steps the same way as its top edge: the
+            # candidate lying the predicted parallax inward of another is that bottom edge
+            tol = max(4.0, 3.0 * dv, 0.15 * abs(P))
+
+            def is_bottom_of(c, o):
+                if abs((c.v0 - o.v0) - P) >= tol or o.step * o.support < 0.7 * c.step * c.support:
+                    return False
+                # between a face's bottom and top edges the level never steps back; between a
+                # profile's inner edge and anything beyond the profile it does (the outer edge)
+                n = int((o.v0 - c.v0 - 6.0) / dv)
+                if n < 2:
+                    return False
+                offs = 3.0 / dv + np.arange(n, dtype=float)
+                prof = _profile_along(B, (c.v0 - v[0]) / dv, (u - u_c) * c.slope / dv, offs)
+                if np.any(np.isnan(prof)):
+                    return False
+                return bool(np.min(s * (prof - np.median(prof[:3]))) > -0.5 * c.step)
+
+            passing = [c for c in passing if not any(is_bottom_of(c, o) for o in passing if o is not c)]
         # the formwork edge is long and strongly contrasted: score support x step
         out[s] = max(passing, key=lambda c: c.support * c.step) if passing else None
     return out, None

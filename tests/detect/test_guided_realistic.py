@@ -1,0 +1,95 @@
+"""The default detector on realistic (cluttered) scenes: accurate, or honestly not a pass."""
+
+import numpy as np
+import pytest
+
+import formcheck
+from formcheck.design import rectangle_design
+from formcheck.synth import Deviations, SceneOptions, default_camera, generate
+
+D = rectangle_design(3000, 1500, 200, panel_id="R")
+
+
+def _scene(seed, realistic=None, tilt=(0.0, 0.0), design=D, **dev):
+    cam = default_camera(D, image_size=(1296, 972), dist=(-0.06, 0.02, 0, 0, 0), tilt_deg=tilt)
+    sc = generate(design if design is D else D, cam, Deviations(**dev),
+                  options=SceneOptions(kind="realistic", seed=seed, realistic=realistic or {}))
+    return sc, cam
+
+
+@pytest.mark.parametrize("seed", [11, 12, 13, 14])
+def test_cluttered_scene_is_measured_accurately(seed):
+    rng = np.random.default_rng(seed)
+    sc, cam = _scene(seed, tilt=tuple(rng.uniform(-10, 10, 2)) if seed % 2 else (0.0, 0.0),
+                     offsets_mm=tuple(rng.uniform(-3, 3, 4)), rotations_deg=tuple(rng.uniform(-0.8, 0.8, 4)),
+                     placement_mm=tuple(rng.uniform(-40, 40, 2)), placement_deg=float(rng.uniform(-0.4, 0.4)))
+    rep = formcheck.inspect(sc.image, D, cam).to_dict()
+    assert rep["width"] is not None, rep["reasons"]
+    t = sc.truth
+    # 1296x972 images: about 3 mm per pixel, a quarter of the resolution of the benchmark camera
+    assert abs(rep["width"]["deviation_mm"] - t["width_deviation_mm"]) < 0.5
+    assert abs(rep["height"]["deviation_mm"] - t["height_deviation_mm"]) < 0.5
+    for n in ("top", "right", "bottom", "left"):
+        assert abs(rep["sides"][n]["orientation_deviation_deg"] - t["sides"][n]["orientation_deviation_deg"]) < 0.03
+        assert rep["sides"][n]["fraction_seen"] > 0.8
+
+
+def test_partly_hidden_side_is_measured_and_says_how_much_was_seen():
+    sc, cam = _scene(21, {"occluders": [{"side": "right", "fraction": 0.35, "position": "middle"}]},
+                     offsets_mm=(0, 1, 0, 0))
+    rep = formcheck.inspect(sc.image, D, cam).to_dict()
+    seen = rep["sides"]["right"]["fraction_seen"]
+    assert 0.5 < seen < 0.75  # about 65 % visible (the ends of a side are not sampled)
+    assert abs(rep["width"]["deviation_mm"] - sc.truth["width_deviation_mm"]) < 0.5
+    assert rep["verdict"] == "pass"
+
+
+def test_hidden_corner_is_never_a_pass():
+    sc, cam = _scene(22, {"occluders": [{"side": "top", "fraction": 0.3, "position": "start"}]})
+    r = formcheck.inspect(sc.image, D, cam)
+    assert r.verdict in ("inconclusive", "fail")
+    assert any("corner TL not seen" in x for x in r.reasons)
+
+
+def test_mostly_hidden_side_is_inconclusive():
+    sc, cam = _scene(23, {"occluders": [{"side": "bottom", "fraction": 0.7, "position": "middle", "kind": "tool"}]})
+    r = formcheck.inspect(sc.image, D, cam)
+    assert r.verdict == "inconclusive" and "side bottom" in " ".join(r.reasons)
+
+
+def test_missing_profile_is_inconclusive():
+    sc, cam = _scene(24, {"missing_profile": "left"})
+    r = formcheck.inspect(sc.image, D, cam)
+    assert r.verdict == "inconclusive" and "side left" in " ".join(r.reasons)
+
+
+def test_empty_table_is_inconclusive():
+    sc, cam = _scene(25, {"empty_table": True})
+    r = formcheck.inspect(sc.image, D, cam)
+    assert r.verdict == "inconclusive" and "not found" in " ".join(r.reasons)
+
+
+@pytest.mark.parametrize("other", [(2960, 1500), (3000, 1400), (3400, 1500)])
+def test_design_that_does_not_fit_the_formwork(other):
+    sc, cam = _scene(26)
+    wrong = rectangle_design(*other, 200)
+    r = formcheck.inspect(sc.image, wrong, cam)
+    assert r.verdict in ("fail", "inconclusive"), r.reasons
+
+
+def test_out_of_tolerance_is_never_pass_in_clutter():
+    for k, dev in enumerate([dict(offsets_mm=(0, 5.6, 0, 0)), dict(rotations_deg=(0, 0, 0, 1.1)),
+                             dict(offsets_mm=(-2.9, 0, -2.8, 0)), dict(rotations_deg=(-1.05, 0, 0, 0))]):
+        sc, cam = _scene(30 + k, **dev)
+        r = formcheck.inspect(sc.image, D, cam)
+        assert r.verdict != "pass", (dev, r.to_dict()["width"], r.reasons)
+
+
+def test_dark_profiles_on_a_bright_table_are_found_ideal():
+    # falling polarity: profile tops darker than the concrete side
+    cam = default_camera(D, image_size=(1296, 972))
+    sc = generate(D, cam, Deviations(offsets_mm=(1, 0, 0, 0), placement_mm=(20, 15)),
+                  options=SceneOptions(table_shade=190.0, shades={"top": 60.0, "inner": 120.0, "outer": 110.0}))
+    r = formcheck.inspect(sc.image, D, cam)
+    assert r.to_dict()["diagnostics"]["polarity"] == "falling"
+    assert abs(r.to_dict()["height"]["deviation_mm"] - sc.truth["height_deviation_mm"]) < 0.1
