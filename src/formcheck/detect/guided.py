@@ -93,7 +93,7 @@ class GuidedParams:
     min_points: int = 30
     corner_reach: float = 0.12
     max_rms_px: float = 0.75
-    systematic_px: float = 0.02
+    systematic_px: float = 0.01
     edge_on_px: float = 6.0
     edge_on_bias_px: float = 0.4
 
