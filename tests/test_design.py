@@ -26,7 +26,7 @@ def test_good_design():
     ({"outline": [[3000, 0], [3000, 1500], [0, 1500], [0, 0]]}, "top-left"),
     ({"panel_id": ""}, "panel_id"),
     ({"openings": [{"id": "W1", "outline": [[2900, 400], [3500, 400], [3500, 1000], [2900, 1000]]}]}, "not inside"),
-    ({"openings": [{"outline": [[500, 400], [1100, 400], [1100, 1000], [500, 1000]]}]}, "openings.0.id"),
+    ({"openings": [{"outline": [[500, 400], [1100, 400], [1100, 1000], [500, 1000]]}]}, "openings\\[0\\].id"),
 ])
 def test_bad_design_names_the_field(patch, field):
     with pytest.raises(DesignError, match=field):

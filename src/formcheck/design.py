@@ -9,9 +9,10 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
+from pydantic import BaseModel, ConfigDict, Field, field_validator
 
 from .errors import DesignError
+from .schema import validate
 
 __all__ = ["Design", "Contour", "design_from_dict", "SIDE_NAMES", "signed_area", "contour_sides"]
 
@@ -166,13 +167,6 @@ class _DesignModel(BaseModel):
         return _check_quad(v)
 
 
-def _first_error(exc: ValidationError) -> str:
-    err = exc.errors()[0]
-    loc = ".".join(str(x) for x in err["loc"]) or "(file)"
-    msg = err["msg"].removeprefix("Value error, ")
-    return f"{loc}: {msg}"
-
-
 def design_from_dict(data) -> Design:
     """Validate a design file's content and build a :class:`Design`.
 
@@ -183,20 +177,17 @@ def design_from_dict(data) -> Design:
     """
     if not isinstance(data, dict):
         raise DesignError("design file: expected a JSON object with panel_id, outline, thickness, openings")
-    try:
-        m = _DesignModel.model_validate(data)
-    except ValidationError as exc:
-        raise DesignError(f"design file: {_first_error(exc)}") from None
+    m = validate(_DesignModel, data, DesignError, "design file")
     outline = Contour("outline", np.array(m.outline, float))
     openings = []
     seen = set()
     for i, o in enumerate(m.openings):
         if o.id in seen:
-            raise DesignError(f"design file: openings.{i}.id: duplicate id {o.id!r}")
+            raise DesignError(f"design file: openings[{i}].id: duplicate id {o.id!r}")
         seen.add(o.id)
         c = np.array(o.outline, float)
         if not _inside(c, outline.corners_mm):
-            raise DesignError(f"design file: openings.{i}.outline: opening {o.id!r} is not inside the panel outline")
+            raise DesignError(f"design file: openings[{i}].outline: opening {o.id!r} is not inside the panel outline")
         openings.append(Contour(o.id, c, is_opening=True))
     return Design(m.panel_id, outline, float(m.thickness), tuple(openings))
 

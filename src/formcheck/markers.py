@@ -24,9 +24,10 @@ from pathlib import Path
 from typing import Annotated
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
+from pydantic import BaseModel, ConfigDict, Field, field_validator
 
 from .errors import InputError, MarkersError
+from .schema import validate
 
 __all__ = [
     "Markers", "markers_from_dict", "read_markers", "aruco_dictionary", "dictionary_names",
@@ -155,17 +156,12 @@ class _MarkersModel(BaseModel):
         return v
 
 
-def _first_error(exc: ValidationError) -> str:
-    err = exc.errors()[0]
-    loc = ""
-    for x in err["loc"]:
-        loc += f"[{x}]" if isinstance(x, int) else (f".{x}" if loc else str(x))
-    msg = err["msg"].removeprefix("Value error, ")
+def _explain(err: dict, loc: str) -> str | None:
     if err["type"] in ("too_short", "too_long") and loc.endswith("corners_mm"):
-        msg = f"a marker needs exactly 4 corners [[x, y, z] x 4], got {len(err.get('input', []))}"
-    elif err["type"] in ("too_short", "too_long") and "corners_mm[" in loc:
-        msg = f"a corner needs 3 coordinates [x, y, z] in mm, got {len(err.get('input', []))}"
-    return f"{loc or '(file)'}: {msg}"
+        return f"a marker needs exactly 4 corners [[x, y, z] x 4], got {len(err.get('input', []))}"
+    if err["type"] in ("too_short", "too_long") and "corners_mm[" in loc:
+        return f"a corner needs 3 coordinates [x, y, z] in mm, got {len(err.get('input', []))}"
+    return None
 
 
 def markers_from_dict(data) -> Markers:
@@ -178,10 +174,7 @@ def markers_from_dict(data) -> Markers:
     """
     if not isinstance(data, dict):
         raise MarkersError("markers file: expected a JSON object with 'dictionary' and 'markers'")
-    try:
-        m = _MarkersModel.model_validate(data)
-    except ValidationError as exc:
-        raise MarkersError(f"markers file: {_first_error(exc)}") from None
+    m = validate(_MarkersModel, data, MarkersError, "markers file", _explain)
     n_dict = dictionary_size(m.dictionary)
     seen = set()
     for i, mk in enumerate(m.markers):

@@ -9,9 +9,10 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationError
+from pydantic import BaseModel, ConfigDict, Field
 
 from .errors import ToleranceError
+from .schema import validate
 
 __all__ = ["Tolerances", "tolerances_from_dict", "decide", "PASS", "FAIL", "INCONCLUSIVE", "combine"]
 
@@ -83,12 +84,7 @@ def tolerances_from_dict(data) -> Tolerances:
     """Validate a tolerance file's content; absent keys keep the defaults."""
     if not isinstance(data, dict):
         raise ToleranceError("tolerance file: expected a JSON object")
-    try:
-        m = _TolModel.model_validate(data)
-    except ValidationError as exc:
-        err = exc.errors()[0]
-        loc = ".".join(str(x) for x in err["loc"])
-        raise ToleranceError(f"tolerance file: {loc}: {err['msg']}") from None
+    m = validate(_TolModel, data, ToleranceError, "tolerance file")
     base = Tolerances()
     kw = {k: v for k, v in m.model_dump().items() if k in data and k != "dimension_rules"}
     if m.dimension_rules is not None:

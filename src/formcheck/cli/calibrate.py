@@ -156,21 +156,6 @@ def calibrate(images, charuco, chessboard, square_mm, marker_mm, dictionary, out
     run_guarded(body)
 
 
-def _write_bytes_atomic(path, data: bytes) -> None:
-    import os
-    import tempfile
-
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=path.suffix or ".tmp")
-    try:
-        with os.fdopen(fd, "wb") as f:
-            f.write(data)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
-
-
 def _png_with_dpi(buf: bytes, px_per_mm: float) -> bytes:
     """Insert a pHYs chunk (pixels per metre) after the IHDR chunk of a PNG."""
     import struct
@@ -230,7 +215,7 @@ def board(charuco, chessboard, square_mm, marker_mm, dictionary, dpi, px_per_mm,
         ok, buf = cv2.imencode(".png", img)
         if not ok:
             raise CalibrationError("cannot encode the board image")
-        _write_bytes_atomic(p, _png_with_dpi(buf.tobytes(), s))
+        fio.write_bytes(p, _png_with_dpi(buf.tobytes(), s), force)
         W, H = img.shape[1], img.shape[0]
         bw, bh = spec.size_mm
         click.echo(f"board: {spec.describe()}")
