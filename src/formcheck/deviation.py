@@ -42,11 +42,21 @@ def wrap_deg(a):
     return np.where(w == -180.0, 180.0, w)
 
 
+_NEXT = np.array([1, 2, 3, 0])
+
+
 def side_angles_deg(corners) -> np.ndarray:
     """Angle of each side (corner i → i+1) from +x toward +y, degrees, shape (N,)."""
     c = np.asarray(corners, float)
     d = np.roll(c, -1, axis=0) - c
     return np.degrees(np.arctan2(d[:, 1], d[:, 0]))
+
+
+def _sides(c):
+    """Directions (corner i → i+1) and unit outward normals of a quadrilateral, (4, 2) each."""
+    d = c[_NEXT] - c
+    d = d / np.sqrt((d**2).sum(axis=1))[:, None]
+    return d, np.column_stack([d[:, 1], -d[:, 0]])
 
 
 def deviation_vector(measured, design) -> np.ndarray:
@@ -65,16 +75,13 @@ def deviation_vector(measured, design) -> np.ndarray:
     """
     m = np.asarray(measured, float)
     d = np.asarray(design, float)
-    _, _, n = contour_sides(d)
-    mid_m = 0.5 * (m + np.roll(m, -1, axis=0))
-    mid_d = 0.5 * (d + np.roll(d, -1, axis=0))
-    offsets = np.einsum("ij,ij->i", mid_m - mid_d, n)
-    orient = wrap_deg(side_angles_deg(m) - side_angles_deg(d))
-    width = offsets[3] + offsets[1]
-    height = offsets[0] + offsets[2]
-    diag_m = np.array([np.linalg.norm(m[2] - m[0]), np.linalg.norm(m[3] - m[1])])
-    diag_d = np.array([np.linalg.norm(d[2] - d[0]), np.linalg.norm(d[3] - d[1])])
-    return np.concatenate([offsets, orient, [width, height], diag_m - diag_d])
+    dd, n = _sides(d)
+    dm = m[_NEXT] - m
+    offsets = ((0.5 * (m + m[_NEXT]) - 0.5 * (d + d[_NEXT])) * n).sum(axis=1)
+    orient = wrap_deg(np.degrees(np.arctan2(dm[:, 1], dm[:, 0]) - np.arctan2(dd[:, 1], dd[:, 0])))
+    diag_m = np.hypot(*(m[[2, 3]] - m[[0, 1]]).T)
+    diag_d = np.hypot(*(d[[2, 3]] - d[[0, 1]]).T)
+    return np.concatenate([offsets, orient, [offsets[3] + offsets[1], offsets[0] + offsets[2]], diag_m - diag_d])
 
 
 def position_in_panel(point, outline) -> np.ndarray:
@@ -95,10 +102,14 @@ def opening_position_deviation(measured_opening, design_opening, measured_outlin
 
 
 def line_intersection(p1, d1, p2, d2) -> np.ndarray:
-    """Intersection of lines ``p1 + s d1`` and ``p2 + t d2`` (2-D)."""
-    A = np.array([[d1[0], -d2[0]], [d1[1], -d2[1]]], float)
-    s, _ = np.linalg.solve(A, np.asarray(p2, float) - np.asarray(p1, float))
-    return np.asarray(p1, float) + s * np.asarray(d1, float)
+    """Intersection of lines ``p1 + s d1`` and ``p2 + t d2`` (2-D); each argument (2,) or (N, 2)."""
+    p1, d1, p2, d2 = (np.asarray(a, float) for a in (p1, d1, p2, d2))
+    r = p2 - p1
+    cross = d1[..., 0] * d2[..., 1] - d1[..., 1] * d2[..., 0]
+    if np.any(cross == 0):
+        raise np.linalg.LinAlgError("parallel lines do not intersect")
+    s = (r[..., 0] * d2[..., 1] - r[..., 1] * d2[..., 0]) / cross
+    return p1 + s[..., None] * d1
 
 
 def propagate(f, x, cov_x, rel_step: float = 1e-6, abs_step: float = 1e-6):
@@ -121,6 +132,8 @@ def propagate(f, x, cov_x, rel_step: float = 1e-6, abs_step: float = 1e-6):
     y = np.asarray(f(x), float)
     J = np.zeros((y.size, x.size))
     for k in range(x.size):
+        if cov_x[k, k] == 0:
+            continue  # a parameter known exactly contributes nothing
         h = max(abs(x[k]) * rel_step, abs_step)
         xp = x.copy()
         xm = x.copy()

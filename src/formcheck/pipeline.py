@@ -149,7 +149,7 @@ def inspect(image, design, camera, *, detector: str = "guided", tolerances: Tole
         check_fit(gray, cam, des)
     elif unmeasurable is None:
         check_fit(gray, cam, des)  # raises: no pose
-    if gray.std() < 1.0 and unmeasurable is None:
+    if gray[::7, ::7].std() < 1.0 and unmeasurable is None:
         unmeasurable = "the image is blank (no contrast at all)"
     detect = get_detector(detector)
     import cv2

@@ -60,7 +60,8 @@ def lines_to_corners(x, ref_start, ref_dir, ref_normal) -> np.ndarray:
     x = np.asarray(x, float).reshape(4, 2)
     p = ref_start + x[:, :1] * ref_normal
     d = ref_dir + x[:, 1:] * ref_normal
-    return np.array([line_intersection(p[i - 1], d[i - 1], p[i], d[i]) for i in range(4)])
+    prev = np.array([3, 0, 1, 2])
+    return line_intersection(p[prev], d[prev], p, d)
 
 
 @dataclass(frozen=True, eq=False)

@@ -114,61 +114,51 @@ def _bands(contour: Contour) -> list[_Band]:
 
 
 def _sample(gray: np.ndarray, px_x: np.ndarray, px_y: np.ndarray) -> np.ndarray:
-    """Bilinear samples of ``gray`` at float pixel positions (same shapes), NaN outside."""
+    """Bilinear samples of ``gray`` at float pixel positions (same shapes), NaN outside.
+
+    Samples straight from the uint8 image (no float copy of the region): the rounding to whole
+    grey levels is irrelevant to the coarse search, which is all this serves.
+    """
     H, W = gray.shape
-    x0 = int(max(0, np.floor(np.nanmin(px_x)) - 2))
-    y0 = int(max(0, np.floor(np.nanmin(px_y)) - 2))
-    x1 = int(min(W, np.ceil(np.nanmax(px_x)) + 3))
-    y1 = int(min(H, np.ceil(np.nanmax(px_y)) + 3))
-    out = np.full(px_x.shape, np.nan, np.float32)
-    if x1 - x0 < 2 or y1 - y0 < 2:
-        return out
-    crop = gray[y0:y1, x0:x1].astype(np.float32)
-    mx = (px_x - x0).astype(np.float32)
-    my = (px_y - y0).astype(np.float32)
-    s = cv2.remap(crop, mx, my, cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT, borderValue=np.nan)
+    s = cv2.remap(gray, px_x.astype(np.float32), px_y.astype(np.float32), cv2.INTER_LINEAR,
+                  borderMode=cv2.BORDER_REPLICATE).astype(np.float32)
     inside = (px_x >= 0) & (px_x <= W - 1) & (px_y >= 0) & (px_y <= H - 1)
-    out[inside] = s[inside]
-    return out
+    s[~inside] = np.nan
+    return s
 
 
-def _band_pixels(camera: Camera, band: _Band, z: float, u, v, node_mm: float = 10.0):
+def _band_pixels(camera: Camera, band: _Band, z: float, u, v, node_mm: float = 20.0):
     """Pixel positions of the band grid, shape (len(v), len(u)) each.
 
     Exact projections on every column at v nodes ``node_mm`` apart, linear in between: over
-    10 mm the projection (distortion included) departs from linear by far less than 0.01 px.
+    20 mm the projection (distortion included) departs from linear by far less than 0.05 px,
+    which the coarse search, sampling every 1.5 mm, cannot see.
     """
     n_nodes = max(2, int(np.ceil((v[-1] - v[0]) / node_mm)) + 1)
     vn = np.linspace(v[0], v[-1], n_nodes)
     U, VN = np.meshgrid(u, vn)
     pts = band.start + U.ravel()[:, None] * band.d + VN.ravel()[:, None] * band.m
-    px = camera.project(to_3d(pts, z)).reshape(n_nodes, len(u), 2)
+    px = camera.project(to_3d(pts, z)).reshape(n_nodes, len(u) * 2)
+    # linear interpolation between nodes as one small matrix product
     pos = np.interp(v, vn, np.arange(n_nodes))
     i0 = np.clip(np.floor(pos).astype(int), 0, n_nodes - 2)
-    f = (pos - i0)[:, None, None]
-    out = px[i0] * (1 - f) + px[i0 + 1] * f
+    f = pos - i0
+    M = np.zeros((len(v), n_nodes))
+    M[np.arange(len(v)), i0] = 1 - f
+    M[np.arange(len(v)), i0 + 1] += f
+    out = (M @ px).reshape(len(v), len(u), 2)
     return out[..., 0], out[..., 1]
 
 
 def _profile_along(B: np.ndarray, row: float, slope_rows: np.ndarray, offs: np.ndarray) -> np.ndarray:
-    """Median over columns of B along a line (row + offs + slope_rows[k]) for each offset. Shape (len(offs),)."""
+    """Median over columns of B along a line (row + offs + slope_rows[k], nearest row) for each
+    offset, shape (len(offs),); NaN where the line leaves the band. For the profile test only,
+    which needs the coarse step's accuracy, not a fraction of it."""
     Nr0, Nu = B.shape
-    idx = row + offs[:, None] + slope_rows[None, :]
-    i0 = np.floor(idx).astype(int)
-    f = idx - i0
-    valid = (i0 >= 0) & (i0 + 1 < Nr0)
-    i0c = np.clip(i0, 0, Nr0 - 2)
-    cols = np.arange(Nu)[None, :]
-    val = B[i0c, cols] * (1 - f) + B[i0c + 1, cols] * f
-    val = np.where(valid, val, np.nan)
-    if np.any(np.all(~valid, axis=1)):
+    idx = np.rint(row + offs[:, None] + slope_rows[None, :]).astype(int)
+    if idx.min() < 0 or idx.max() >= Nr0:
         return np.full(len(offs), np.nan)
-    with np.errstate(all="ignore"):
-        import warnings
-
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", RuntimeWarning)
-            return np.nanmedian(val, axis=1)
+    return np.median(B[idx, np.arange(Nu)[None, :]], axis=1)
 
 
 @dataclass(frozen=True)
@@ -180,34 +170,38 @@ class _Coarse:
     step: float  # grey-level step across the edge
 
 
+def _coarse_step_mm(gsd: float) -> float:
+    """Sampling step across a coarse band: about a pixel, never under 1.5 mm (the fine stage refines)."""
+    return max(1.5, 0.9 * gsd)
+
+
 def _column_peaks(G: np.ndarray, thr: float, k: int = 6):
     """Up to k local maxima per column of G above thr: (row (float, parabola-refined), col, value)."""
     Gm, G0, Gp = G[:-2], G[1:-1], G[2:]
-    is_max = (G0 > Gm) & (G0 >= Gp) & (G0 > thr)
-    r, c = np.nonzero(is_max)
+    cand = np.where((G0 > Gm) & (G0 >= Gp) & (G0 > thr), G0, -np.inf)
+    k = min(k, cand.shape[0])
+    top = np.argpartition(-cand, k - 1, axis=0)[:k]  # (k, Nu) rows of the k largest per column
+    c = np.broadcast_to(np.arange(cand.shape[1]), top.shape)
+    val = cand[top, c]
+    keep = np.isfinite(val)
+    r, c, val = top[keep], c[keep], val[keep]
     if len(r) == 0:
         return np.zeros(0), np.zeros(0, int), np.zeros(0)
-    val = G0[r, c]
-    # keep the k strongest per column
-    order = np.lexsort((-val, c))
-    r, c, val = r[order], c[order], val[order]
-    first = np.r_[0, np.nonzero(np.diff(c))[0] + 1]
-    rank = np.arange(len(c)) - np.repeat(first, np.diff(np.r_[first, len(c)]))
-    keep = rank < k
-    r, c, val = r[keep], c[keep], val[keep]
     a, b, cc = Gm[r, c], G0[r, c], Gp[r, c]
     den = a - 2 * b + cc
     off = np.where(den < 0, 0.5 * (a - cc) / np.where(den < 0, den, -1), 0.0)
     return r + 1 + np.clip(off, -0.5, 0.5), c, val
 
 
-def _coarse_side(gray, camera, band: _Band, z, gsd, p: GuidedParams):
-    """Coarse candidate line of one side for each polarity: ({+1: _Coarse|None, -1: ...}, reason)."""
-    P = _parallax_mm(camera, band, z)
+def _coarse_side(gray, camera, band: _Band, z, gsd, p: GuidedParams, P: float | None = None):
+    """Coarse candidate line of one side for each polarity: ({+1: _Coarse|None, -1: ...}, reason).
+
+    ``P``: the parallax of the face below the edge (:func:`_face_geometry`), None when hidden.
+    """
     V = p.coarse_search_mm
-    dv = max(1.0, 0.9 * gsd)
+    dv = _coarse_step_mm(gsd)
     margin = min(V, 0.25 * band.length)
-    Nu = int(np.clip((band.length - 2 * margin) / 5.0, 20, 300))
+    Nu = int(np.clip((band.length - 2 * margin) / 20.0, 20, 64))
     u = np.linspace(margin, band.length - margin, Nu)
     pad = p.strip_mm + 5
     v = np.arange(-V - pad, V + pad + dv / 2, dv)
@@ -245,10 +239,12 @@ def _coarse_side(gray, camera, band: _Band, z, gsd, p: GuidedParams):
         acc = np.bincount((ja[okb] * nb + bins[okb]), minlength=len(slopes) * nb).reshape(len(slopes), nb).astype(float)
         acc = acc[:, :-2] + acc[:, 1:-1] + acc[:, 2:]  # the angle step lets a line spread over three bins
         passing = []
-        for _ in range(6):
+        top_votes = None
+        for _ in range(5):
             j, b = np.unravel_index(int(np.argmax(acc)), acc.shape)
             votes = acc[j, b]
-            if votes < p.min_fraction_seen * 0.8 * Nu:
+            top_votes = votes if top_votes is None else top_votes
+            if votes < max(p.min_fraction_seen * 0.8 * Nu, 0.5 * top_votes):
                 break
             v0 = -V + (b + 1.5) * dv
             # refine with the points near this line
@@ -269,9 +265,10 @@ def _coarse_side(gray, camera, band: _Band, z, gsd, p: GuidedParams):
                 continue
             inner = prof[: strip_rows + 1 - gap]
             outer = prof[strip_rows + 1 + gap:]
-            lvl_in = float(np.median(inner))
-            step = s * (float(np.median(outer)) - lvl_in)
-            worst = s * (float(np.percentile(outer, 10)) - lvl_in)
+            lvl_in = float(np.sort(inner)[len(inner) // 2])
+            o_sorted = np.sort(s * outer)  # ascending in the step's direction
+            step = float(o_sorted[len(o_sorted) // 2]) - s * lvl_in
+            worst = float(o_sorted[len(o_sorted) // 10]) - s * lvl_in
             if step >= p.min_contrast and worst >= 0.6 * step:
                 passing.append(_Coarse(float(v0r), float(sl), u_c, float(votes / Nu), step))
         if P is not None and len(passing) > 1 and abs(P) > 2 * max(4.0, 3.0 * dv):
@@ -307,19 +304,24 @@ def _fine_side(gray, camera, band: _Band, z, gsd, coarse: _Coarse, s: int, p: Gu
     the coarse line, and its peak is refined by a parabola through the log of the three samples
     around it (exact for a Gaussian-blurred step).
     """
-    h = p.fine_halfwidth_mm or max(3.0, 2.5 * max(1.0, 0.9 * gsd) + 1.0)
-    du = max(gsd, 0.25)
+    h = p.fine_halfwidth_mm or max(3.0, 2.5 * _coarse_step_mm(gsd) + 1.0)
+    du = max(3.0 * gsd, 0.5)  # a profile every third pixel: neighbours share the blur anyway
     n_u = int(np.clip((band.length - 2 * p.end_margin_mm) / du, 10, 6000))
     u = np.linspace(p.end_margin_mm, band.length - p.end_margin_mm, n_u)
     vc = coarse.v0 + (u - coarse.u_c) * coarse.slope
     step_mm = gsd  # one pixel: the log-parabola needs well-spread samples
     n_v = int(np.ceil(2 * h / step_mm)) + 1
     t = np.linspace(-h, h, n_v)
-    # exact projection of the window ends; the map is linear to far below 1e-3 px over a few mm
-    ends = np.concatenate([band.start + u[:, None] * band.d + (vc[:, None] + e) * band.m for e in (-h, h)])
-    pe = camera.project(to_3d(ends, z)).reshape(2, n_u, 2)
-    w = ((t + h) / (2 * h))[None, :, None]
-    pix = pe[0][:, None, :] * (1 - w) + pe[1][:, None, :] * w  # (n_u, n_v, 2)
+    # exact projection of the window ends at every 8th column, linear in between: over a few
+    # millimetres across and ~10 mm along, the map departs from linear by far less than 1e-3 px
+    knots = np.unique(np.r_[np.arange(0, n_u, 8), n_u - 1])
+    ends = np.concatenate([band.start + u[knots, None] * band.d + (vc[knots, None] + e) * band.m for e in (-h, h)])
+    pk = camera.project(to_3d(ends, z)).reshape(2, len(knots), 2)
+    cols = np.arange(n_u)
+    pe = np.stack([np.column_stack([np.interp(cols, knots, pk[k][:, 0]), np.interp(cols, knots, pk[k][:, 1])])
+                   for k in (0, 1)])
+    w = ((t + h) / (2 * h)).astype(np.float32)[None, :, None]
+    pix = pe[0].astype(np.float32)[:, None, :] * (1 - w) + pe[1].astype(np.float32)[:, None, :] * w  # (n_u, n_v, 2)
     nrm = pe[1] - pe[0]
     nrm /= np.linalg.norm(nrm, axis=1, keepdims=True)
     gx, gy, ok_px = _sample_gradient(gray, pix[..., 0], pix[..., 1])
@@ -371,20 +373,30 @@ def _sample_gradient(gray, px_x, px_y, sigma_px: float = 0.7):
     return sx, sy, inside
 
 
+def _wls_line(x, y, w):
+    """Weighted least-squares line y = a + b·x in closed form: (a, b), and (XᵀWX)⁻¹ (2, 2)."""
+    sw, sx, sy = w.sum(), (w * x).sum(), (w * y).sum()
+    sxx, sxy = (w * x * x).sum(), (w * x * y).sum()
+    det = sw * sxx - sx * sx
+    b = (sw * sxy - sx * sy) / det
+    a = (sy - b * sx) / sw
+    return np.array([a, b]), np.array([[sxx, -sx], [-sx, sw]]) / det
+
+
 def _robust_line(u, v, ok, gsd):
     """Tukey IRLS fit of v = a + b·u on ok points; returns dict or None."""
     uu, vv = u[ok], v[ok]
     if len(uu) < 5:
         return None
-    X = np.column_stack([np.ones_like(uu), uu])
     w = np.ones_like(uu)
     floor = 0.05 * gsd
-    for it in range(10):
+    for it in range(8):
         w_old = w
-        W = np.sqrt(w)
-        beta, *_ = np.linalg.lstsq(X * W[:, None], vv * W, rcond=None)
-        r = vv - X @ beta
-        sig = max(1.4826 * np.median(np.abs(r[w > 0] - np.median(r[w > 0]))) if np.any(w > 0) else floor, floor)
+        beta, _ = _wls_line(uu, vv, w)
+        r = vv - (beta[0] + beta[1] * uu)
+        if it < 3:  # the robust scale settles within a few iterations; then only the weights move
+            rs = r[w > 0] if np.any(w > 0) else r
+            sig = max(1.4826 * float(np.median(np.abs(rs - np.median(rs)))), floor)
         c = 4.685 * sig
         w = np.where(np.abs(r) < c, (1 - (r / c) ** 2) ** 2, 0.0)
         if it > 2 and np.max(np.abs(w - w_old)) < 1e-3:
@@ -392,23 +404,24 @@ def _robust_line(u, v, ok, gsd):
     inl = np.abs(r) < max(3.0 * sig, 0.25 * gsd)
     if inl.sum() < 5:
         return None
-    Xi = X[inl]
-    beta, *_ = np.linalg.lstsq(Xi, vv[inl], rcond=None)
-    r_in = vv[inl] - Xi @ beta
+    ui = uu[inl]
+    beta, XtX_inv = _wls_line(ui, vv[inl], np.ones(int(inl.sum())))
+    r_in = vv[inl] - (beta[0] + beta[1] * ui)
     dof = max(inl.sum() - 2, 1)
     s2 = float(r_in @ r_in / dof)
     # correlation of neighbouring residuals along the side inflates the variance
-    if len(r_in) > 10 and np.var(r_in) > 0:
-        rho = float(np.corrcoef(r_in[:-1], r_in[1:])[0, 1])
-        rho = float(np.clip(rho if np.isfinite(rho) else 0.0, 0.0, 0.95))
-    else:
-        rho = 0.0
+    rho = 0.0
+    if len(r_in) > 10:
+        a0, a1 = r_in[:-1] - r_in[:-1].mean(), r_in[1:] - r_in[1:].mean()
+        den = np.sqrt((a0 @ a0) * (a1 @ a1))
+        if den > 0:
+            rho = float(np.clip((a0 @ a1) / den, 0.0, 0.95))
     infl = (1 + rho) / (1 - rho)
-    cov = s2 * infl * np.linalg.inv(Xi.T @ Xi)
+    cov = s2 * infl * XtX_inv
     # straightness: residuals smoothed over ~50 mm, largest excursion
-    ui = uu[inl]
     full_r = v - (beta[0] + beta[1] * u)
-    win = max(int(round(50.0 / max(np.median(np.diff(ui)) if len(ui) > 1 else 1.0, 1e-6))), 1)
+    step = float(np.median(np.diff(ui))) if len(ui) > 1 else 1.0
+    win = max(int(round(50.0 / max(step, 1e-6))), 1)
     sm = np.convolve(r_in, np.ones(win) / win, mode="valid") if len(r_in) >= win else np.array([np.mean(r_in)])
     idx_ok = np.nonzero(ok)[0][inl]
     return {"beta": beta, "cov": cov, "rms": float(np.sqrt(np.mean(r_in**2))), "straight": float(np.max(np.abs(sm))),
@@ -447,16 +460,16 @@ def detect(gray: np.ndarray, camera: Camera, design: Design, **params) -> Detect
 
     # ---- coarse search on every side of every contour
     coarse: dict[str, list] = {}
+    faces: dict[str, list] = {}
     for c in design.contours:
-        coarse[c.id] = []
-        for band in _bands(c):
-            res, why = _coarse_side(gray, camera, band, z, gsd, p)
-            coarse[c.id].append(res)
+        faces[c.id] = [_face_geometry(camera, band, z) for band in _bands(c)]
+        coarse[c.id] = [_coarse_side(gray, camera, band, z, gsd, p, faces[c.id][i][0])[0]
+                        for i, band in enumerate(_bands(c))]
 
     t_coarse = time.perf_counter()
     # ---- polarity
     if p.polarity == "auto":
-        s, why = _choose_polarity(design, camera, z, coarse["outline"], gsd, p)
+        s, why = _choose_polarity(design, [f[0] for f in faces["outline"]], coarse["outline"], gsd)
         diag["polarity_rule"] = why
     else:
         s = 1 if p.polarity == "rising" else -1
@@ -513,7 +526,7 @@ def detect(gray: np.ndarray, camera: Camera, design: Design, **params) -> Detect
             cov[2 * i:2 * i + 2, 2 * i:2 * i + 2] = fit["cov"]
             # the estimator's bias does not average out along the side: a systematic floor on its offset
             cov[2 * i, 2 * i] += (p.systematic_px * gsd) ** 2
-            d_face = _face_width_px(camera, band, z, c.is_opening)
+            d_face = faces[c.id][i][1]
             if d_face is not None and d_face < p.edge_on_px:
                 # the face below the edge is seen nearly edge-on: its bottom edge (opposite polarity)
                 # lies within the blur and pulls the estimate; the pull reaches ~0.6 px (docs/detector.md)
@@ -542,7 +555,7 @@ def detect(gray: np.ndarray, camera: Camera, design: Design, **params) -> Detect
     return Detection("guided", contours, diagnostics=diag)
 
 
-def _choose_polarity(design: Design, camera: Camera, z: float, coarse_outline: list, gsd: float, p: GuidedParams):
+def _choose_polarity(design: Design, parallax: list, coarse_outline: list, gsd: float):
     """Which way the formwork edge steps: +1 rising (formwork brighter), -1 falling.
 
     Per side where both polarities found a candidate, the pair is explained by the geometry:
@@ -555,12 +568,11 @@ def _choose_polarity(design: Design, camera: Camera, z: float, coarse_outline: l
     both fit within 3 mm.
     """
     votes = 0.0
-    for band, res in zip(_bands(design.outline), coarse_outline):
+    for P, res in zip(parallax, coarse_outline):
         r, f = res[1], res[-1]
         if r is None or f is None:
             continue
-        P = _parallax_mm(camera, band, z)
-        tol = max(4.0, 3.0 * max(1.0, 0.9 * gsd), 0.15 * abs(P or 0.0))
+        tol = max(4.0, 3.0 * _coarse_step_mm(gsd), 0.15 * abs(P or 0.0))
         if P is not None and abs((f.v0 - r.v0) - P) < tol:
             votes += 1.0  # the falling edge is the bottom of the face below a rising top edge
         elif P is not None and abs((r.v0 - f.v0) - P) < tol:
@@ -576,16 +588,22 @@ def _choose_polarity(design: Design, camera: Camera, z: float, coarse_outline: l
     return (1 if votes > 0 else -1), f"edge geometry (vote {votes:+.0f})"
 
 
-def _parallax_mm(camera: Camera, band: _Band, z: float) -> float | None:
-    """Offset (band v, mm) of the bottom edge (z = 0) of the face below the measured edge,
-    seen on the measured plane; None when that face is hidden. Negative: toward the concrete."""
+def _face_geometry(camera: Camera, band: _Band, z: float) -> tuple[float | None, float | None]:
+    """How the vertical face below a side's measured edge is seen, at the side's middle.
+
+    Returns ``(parallax_mm, width_px)``: the offset (band v, mm, negative toward the concrete)
+    at which the face's bottom edge (z = 0) appears on the measured plane, and the face's
+    apparent width in pixels; ``(None, None)`` when the face is hidden (the camera is on the
+    formwork's side of the edge).
+    """
     mid = band.start + 0.5 * band.length * band.d
     C = camera.centre_table_mm
     if (C[:2] - mid) @ band.m >= 0:
-        return None
-    q = camera.project(np.array([[mid[0], mid[1], 0.0]]))
-    back = camera.pixel_to_table(q, z)[0]
-    return float((back - mid) @ band.m)
+        return None, None
+    q = camera.project(np.array([[mid[0], mid[1], z], [mid[0], mid[1], 0.0], [*(mid + band.m), z]]))
+    back = camera.pixel_to_table(q[1:2], z)[0]
+    n_px = (q[2] - q[0]) / max(np.linalg.norm(q[2] - q[0]), 1e-12)
+    return float((back - mid) @ band.m), float(abs((q[1] - q[0]) @ n_px))
 
 
 def _polarity_cost(design: Design, found: list) -> float:
@@ -604,19 +622,6 @@ def _polarity_cost(design: Design, found: list) -> float:
     if found[0] is not None and found[2] is not None:
         terms.append(abs(dv_[9]))
     return float(np.mean(terms)) if terms else float("inf")
-
-
-def _face_width_px(camera: Camera, band: _Band, z: float, is_opening: bool) -> float | None:
-    """Apparent width (px) of the vertical face below a side's measured edge, None when hidden."""
-    mid = band.start + 0.5 * band.length * band.d
-    C = camera.centre_table_mm
-    # the concrete-side face is visible when the camera is on the concrete side of the edge
-    if (C[:2] - mid) @ band.m >= 0:
-        return None
-    q = camera.project(np.array([[mid[0], mid[1], z], [mid[0], mid[1], 0.0]]))
-    n_px = camera.project(to_3d((mid + band.m)[None], z))[0] - q[0]
-    n_px /= max(np.linalg.norm(n_px), 1e-12)
-    return float(abs((q[1] - q[0]) @ n_px))
 
 
 def _ref(contour: Contour):
