@@ -20,11 +20,16 @@ demo: $(STAMP)
 test: $(STAMP)
 	$(BIN)/python -m pytest -n 2 -q
 
+# speed and accuracy figures into docs/benchmarks.md; includes the full validation runs when present
 bench: $(STAMP)
-	$(BIN)/python -m formcheck.bench --out docs/benchmarks.md
+	$(BIN)/python -m formcheck.bench --out docs/benchmarks.md \
+	  $(if $(wildcard validate-output/ideal/results.json),--validation "ideal (2401)=validate-output/ideal/results.json") \
+	  $(if $(wildcard validate-output/realistic/results.json),--validation "realistic=validate-output/realistic/results.json")
 
+# the paper's protocol: all 2401 ideal scenes, and 600 realistic ones (both detectors)
 validate: $(STAMP)
-	$(BIN)/formcheck validate --out validate-output --force
+	$(BIN)/formcheck validate --scene ideal --out validate-output/ideal --force
+	$(BIN)/formcheck validate --scene realistic --subset 600 --out validate-output/realistic --force
 
 clean:
 	rm -rf $(VENV) demo-output bench-output validate-output

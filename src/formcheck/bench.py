@@ -111,9 +111,7 @@ def accuracy(scene: str, n: int, image_size=(2592, 1944)) -> dict:
     with ProcessPoolExecutor(os.cpu_count() or 1) as ex:
         for r in ex.map(run_case, tasks, chunksize=4):
             rows += r
-    return {"summary": summarize(rows), "cases": len(tasks), "elapsed_s": time.perf_counter() - t,
-            "verdicts": {d: {v: sum(1 for r in rows if r["detector"] == d and r["verdict"] == v)
-                             for v in ("pass", "fail", "inconclusive")} for d in spec.detectors}}
+    return {"summary": summarize(rows), "cases": len(tasks), "elapsed_s": time.perf_counter() - t}
 
 
 def _fmt_s(t):
@@ -151,16 +149,15 @@ def render_md(sp: dict, su: dict, acc: dict, validations: dict) -> str:
           "Errors of the measured deviations against the generator's truth, on the paper's protocol "
           "(7 values each of left/right side orientation -1.5..1.5°, width and height deviation -15..15 mm), "
           "5 MP camera 4.5 m above the table (about 1.5 mm per pixel), each detector beside the paper's Table 1. "
-          "`(measured/cases)`: scenes where the detector produced a measurement.", ""]
+          "`(measured/cases)`: scenes where the detector produced a measurement. `within U`: fraction of "
+          "the errors no larger than the reported expanded uncertainty U (k = 2; about 95 % expected).", ""]
     for scene, a in acc.items():
         L += [f"### {scene} scenes: random subset of {a['cases']} cases ({a['elapsed_s']:.0f} s)", "", "```",
-              table_text(a["summary"]), "```", "",
-              "Verdicts: " + "; ".join(f"{d}: " + ", ".join(f"{k} {v}" for k, v in vv.items()) for d, vv in a["verdicts"].items()),
-              ""]
+              table_text(a["summary"]), "```", ""]
     for name, path in validations.items():
         data = json.loads(Path(path).read_text())
-        L += [f"### Full grid, {name}: {data['cases']} cases, {data['elapsed_s'] / 60:.1f} min on {data['jobs']} processes",
-              "", f"From `formcheck validate --scene {data['spec']['scene']}` ({path}).", "", "```",
+        L += [f"### Validation run, {name}: {data['cases']} cases, {data['elapsed_s'] / 60:.1f} min on {data['jobs']} processes",
+              "", f"From `make validate` (`formcheck validate --scene {data['spec']['scene']}`, {path}).", "", "```",
               table_text(data["summary"]), "```", ""]
     return "\n".join(L) + "\n"
 

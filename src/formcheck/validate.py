@@ -87,7 +87,12 @@ def run_case(args) -> list[dict]:
                 "err_dh_mm": rep["height"]["deviation_mm"] - t["height_deviation_mm"],
                 "err_dol_deg": rep["sides"]["left"]["orientation_deviation_deg"] - t["sides"]["left"]["orientation_deviation_deg"],
                 "err_dor_deg": rep["sides"]["right"]["orientation_deviation_deg"] - t["sides"]["right"]["orientation_deviation_deg"],
-                "U_dw_mm": rep["width"]["uncertainty"]["U_mm"] if rep["width"]["uncertainty"] else None,
+                "U_dw_mm": rep["width"]["uncertainty"]["U_mm"],
+                "U_dh_mm": rep["height"]["uncertainty"]["U_mm"],
+                "U_dol_deg": rep["sides"]["left"]["uncertainty"]["orientation_deg"],
+                "U_dor_deg": rep["sides"]["right"]["uncertainty"]["orientation_deg"],
+                "truth_in_tolerance": bool(abs(t["width_deviation_mm"]) <= 5 and abs(t["height_deviation_mm"]) <= 5 and
+                                           all(abs(v["orientation_deviation_deg"]) <= 1 for v in t["sides"].values())),
                 "reason": "",
             })
         rows.append(row)
@@ -106,8 +111,13 @@ def summarize(rows: list[dict]) -> dict:
             if len(e) == 0:
                 stats[key] = None
                 continue
+            U = np.array([r.get(f"U_{key}") for r in ok], float)
             stats[key] = {"mae": float(np.mean(np.abs(e))), "max": float(np.max(np.abs(e))),
-                          "rmse": float(np.sqrt(np.mean(e**2))), "std": float(np.std(e))}
+                          "rmse": float(np.sqrt(np.mean(e**2))), "std": float(np.std(e)),
+                          "within_U": float(np.mean(np.abs(e) <= U)) if np.all(np.isfinite(U)) else None}
+        # decisions against the truth: a "pass" on a scene out of tolerance is the worst error
+        stats["false_pass"] = sum(1 for r in rs if r["verdict"] == "pass" and r.get("truth_in_tolerance") is False)
+        stats["verdicts"] = {v: sum(1 for r in rs if r["verdict"] == v) for v in ("pass", "fail", "inconclusive")}
         out[name] = stats
     return out
 
@@ -115,7 +125,7 @@ def summarize(rows: list[dict]) -> dict:
 def table_text(summary: dict) -> str:
     """Table 1 layout, each detector beside the paper."""
     lines = []
-    head = f"{'parameter':<10}{'source':<14}{'MAE':>10}{'max':>10}{'RMSE':>10}{'std':>10}"
+    head = f"{'parameter':<10}{'source':<14}{'MAE':>10}{'max':>10}{'RMSE':>10}{'std':>10}{'within U':>10}"
     lines.append(head)
     lines.append("-" * len(head))
     for key, unit in (("dw_mm", "mm"), ("dh_mm", "mm"), ("dol_deg", "deg"), ("dor_deg", "deg")):
@@ -128,5 +138,13 @@ def table_text(summary: dict) -> str:
             if s is None:
                 lines.append(f"{'':<10}{label:<14}{'not measured':>40}")
             else:
-                lines.append(f"{'':<10}{label:<14}" + "".join(f"{s[m]:>10{fmt}}" for m in ("mae", "max", "rmse", "std")))
+                cov = "" if s.get("within_U") is None else f"{100 * s['within_U']:>9.1f}%"
+                lines.append(f"{'':<10}{label:<14}" + "".join(f"{s[m]:>10{fmt}}" for m in ("mae", "max", "rmse", "std"))
+                             + cov)
+    lines.append("")
+    for name, st in summary.items():
+        v = st.get("verdicts", {})
+        lines.append(f"{name}: verdicts pass {v.get('pass', 0)}, fail {v.get('fail', 0)}, inconclusive "
+                     f"{v.get('inconclusive', 0)}; false passes (pass on a scene out of tolerance): "
+                     f"{st.get('false_pass', 0)}")
     return "\n".join(lines)
