@@ -145,10 +145,8 @@ def inspect(image, design, camera, *, detector: str = "guided", tolerances: Tole
     unmeasurable = None
     if markers is not None:
         cam, registration, unmeasurable = _register(gray, cam, markers, camera_moves, hashes)
-    if cam.has_pose:
-        check_fit(gray, cam, des)
-    elif unmeasurable is None:
-        check_fit(gray, cam, des)  # raises: no pose
+    if cam.has_pose or unmeasurable is None:
+        check_fit(gray, cam, des)  # without a pose (and no markers) this raises
     if gray[::7, ::7].std() < 1.0 and unmeasurable is None:
         unmeasurable = "the image is blank (no contrast at all)"
     detect = get_detector(detector)
@@ -167,13 +165,17 @@ def inspect(image, design, camera, *, detector: str = "guided", tolerances: Tole
     }
     from .detect import Detection
 
+    from .detect import detector_param_names
+
+    known = detector_param_names(detector)
+    unknown = sorted(set(detector_params or {}) - set(known))
+    if unknown:
+        raise InputError(f"bad detector parameter for {detector}: {', '.join(unknown)} "
+                         f"(known: {', '.join(known)})")
     if unmeasurable is not None:
         det = Detection(detector, {}, reason=unmeasurable)
     else:
-        try:
-            det = detect(gray, cam, des, **(detector_params or {}))
-        except TypeError as exc:
-            raise InputError(f"bad detector parameter for {detector}: {exc}") from None
+        det = detect(gray, cam, des, **(detector_params or {}))
     return build_report(des, cam, det, tol, prov, registration)
 
 

@@ -156,3 +156,10 @@ def test_bad_markers_file(scene_dir, tmp_path):
     m.write_text(json.dumps({"dictionary": "DICT_5X5_250", "markers": [{"id": 1, "corners_mm": [[0, 0, 0]] * 3}]}))
     r = run(*_args(scene_dir, "--markers", m))
     assert r.exit_code == 2 and "corners_mm" in r.output
+
+
+def test_bad_param_value(scene_dir):
+    r = run(*_args(scene_dir, "-p", "coarse_search_mm=wide"))
+    assert r.exit_code == 2 and "coarse_search_mm must be a number" in r.output
+    r = run(*_args(scene_dir, "-p", "polarity=sideways"))
+    assert r.exit_code == 2 and "polarity" in r.output

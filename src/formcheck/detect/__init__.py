@@ -140,6 +140,21 @@ DETECTORS = {
 }
 
 
+def detector_param_names(name: str) -> list[str]:
+    """Names of the parameters a detector accepts (for checking user input before a run)."""
+    import dataclasses
+    import inspect
+
+    import sys
+
+    fn = get_detector(name)
+    params = getattr(sys.modules[fn.__module__], "GuidedParams", None)
+    if params is not None:
+        return [f.name for f in dataclasses.fields(params)]
+    sig = inspect.signature(fn)
+    return [n for n, prm in sig.parameters.items() if prm.kind is inspect.Parameter.KEYWORD_ONLY]
+
+
 def get_detector(name: str):
     """The ``detect(gray, camera, design, **params) -> Detection`` function of a detector."""
     import importlib

@@ -97,6 +97,20 @@ class GuidedParams:
     edge_on_px: float = 6.0
     edge_on_bias_px: float = 0.4
 
+    def __post_init__(self):
+        from dataclasses import fields
+
+        from ..errors import InputError
+
+        for f in fields(self):
+            v = getattr(self, f.name)
+            if f.name == "polarity":
+                if v not in ("auto", "rising", "falling"):
+                    raise InputError(f"polarity must be auto, rising or falling, got {v!r}")
+            elif not (v is None and f.name == "fine_halfwidth_mm"):
+                if isinstance(v, bool) or not isinstance(v, (int, float)) or not v == v or v < 0:
+                    raise InputError(f"detector parameter {f.name} must be a number >= 0, got {v!r}")
+
 
 @dataclass(frozen=True)
 class _Band:
@@ -449,10 +463,6 @@ def detect(gray: np.ndarray, camera: Camera, design: Design, **params) -> Detect
 
     t_start = time.perf_counter()
     p = GuidedParams(**params)
-    if p.polarity not in ("auto", "rising", "falling"):
-        from ..errors import InputError
-
-        raise InputError(f"polarity must be auto, rising or falling, got {p.polarity!r}")
     z = edge_height_mm(design)
     centre = design.outline.corners_mm.mean(axis=0)
     gsd = camera.gsd_mm([centre[0], centre[1], z])
