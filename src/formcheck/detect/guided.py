@@ -471,10 +471,11 @@ def detect(gray: np.ndarray, camera: Camera, design: Design, **params) -> Detect
     # ---- coarse search on every side of every contour
     coarse: dict[str, list] = {}
     faces: dict[str, list] = {}
+    bands_of = {c.id: _bands(c) for c in design.contours}
     for c in design.contours:
-        faces[c.id] = [_face_geometry(camera, band, z) for band in _bands(c)]
-        coarse[c.id] = [_coarse_side(gray, camera, band, z, gsd, p, faces[c.id][i][0])[0]
-                        for i, band in enumerate(_bands(c))]
+        faces[c.id] = [_face_geometry(camera, band, z) for band in bands_of[c.id]]
+        coarse[c.id] = [_coarse_side(gray, camera, band, z, gsd, p, face[0])[0]
+                        for band, face in zip(bands_of[c.id], faces[c.id])]
 
     t_coarse = time.perf_counter()
     # ---- polarity
@@ -492,7 +493,7 @@ def detect(gray: np.ndarray, camera: Camera, design: Design, **params) -> Detect
         return Detection("guided", {}, reason="panel not found: no formwork edge along any side within "
                          f"±{p.coarse_search_mm:g} mm of the design position", diagnostics=diag)
     for c in design.contours:
-        bands = _bands(c)
+        bands = bands_of[c.id]
         x = np.zeros(8)
         cov = np.zeros((8, 8))
         sides, pts_px, reasons, warnings = [], [], [], []
@@ -539,7 +540,7 @@ def detect(gray: np.ndarray, camera: Camera, design: Design, **params) -> Detect
             d_face = faces[c.id][i][1]
             if d_face is not None and d_face < p.edge_on_px:
                 # the face below the edge is seen nearly edge-on: its bottom edge (opposite polarity)
-                # lies within the blur and pulls the estimate; the pull reaches ~0.6 px (docs/detector.md)
+                # lies within the blur and pulls the estimate by up to a few tenths of a pixel (docs/detector.md)
                 bias = p.edge_on_bias_px * (1.0 - d_face / p.edge_on_px) * gsd
                 cov[2 * i, 2 * i] += bias**2
                 warnings_side.append(f"side {names[i]}: its inner face is seen nearly edge-on ({d_face:.1f} px wide); "
