@@ -52,7 +52,8 @@ def test_yaml_round_trip(tmp_path):
 
 @pytest.mark.parametrize("text, msg", [
     ("not: [yaml", "FileStorage"),
-    ("%YAML:1.0\n---\nimage_width: 100\n", "missing"),
+    ("%YAML:1.0\n---\nimage_width: 100\n", "image_height"),
+    ("%YAML:1.0\n---\nimage_width: abc\nimage_height: 100\n", "whole number"),
     ("%YAML:1.0\n---\nimage_width: 100\nimage_height: 100\ncamera_matrix: !!opencv-matrix\n   rows: 2\n   cols: 2\n"
      "   dt: d\n   data: [1., 0., 0., 1.]\ndistortion_coefficients: !!opencv-matrix\n   rows: 1\n   cols: 5\n"
      "   dt: d\n   data: [0., 0., 0., 0., 0.]\n", "3x3"),

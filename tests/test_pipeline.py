@@ -65,3 +65,14 @@ def test_uncertainty_covers_truth_95_percent(design, camera):
     frac = inside / total
     # 95 % nominal; accept 88-100 % for 240 correlated values (U must be neither dishonest nor useless)
     assert frac >= 0.88, frac
+
+
+def test_api_rejects_non_8bit_arrays(design, camera, ideal_scene):
+    import pytest
+
+    from formcheck.errors import ImageError
+
+    with pytest.raises(ImageError, match="uint8"):
+        formcheck.inspect(ideal_scene.image.astype(np.uint16) * 257, design, camera)
+    with pytest.raises(ImageError, match="shape"):
+        formcheck.inspect(np.zeros((10, 10, 2), np.uint8), design, camera)

@@ -154,6 +154,17 @@ def render_md(sp: dict, su: dict, acc: dict, validations: dict) -> str:
     for scene, a in acc.items():
         L += [f"### {scene} scenes: random subset of {a['cases']} cases ({a['elapsed_s']:.0f} s)", "", "```",
               table_text(a["summary"]), "```", ""]
+    L += ["### Reading the numbers", "",
+          "- The Harris baseline lands close to the paper's Table 1 (about 1 mm on width and height, a few "
+          "hundredths of a degree on orientation): like the paper's, its error comes from locating four corners "
+          "only, each to a fraction of a pixel (about 1.5 mm here), with `cornerSubPix` pulled toward the inside of "
+          "the blurred L-shaped corner of the profiles; width and height combine two such corners per side. The "
+          "remaining differences to the paper are its unknown image size and camera height.",
+          "- The guided detector measures every side from hundreds of sub-pixel edge points along its whole length, "
+          "at the height of the edge it measures, so its errors are one to two orders of magnitude smaller.",
+          "- On the realistic scenes (rebar, magnets, plotter lines, shadows, stains, noise, JPEG) the Harris "
+          "baseline finds the corners only when no clutter corner is nearer to the projected design corner than the "
+          "true one, as the paper observed on factory images; the guided detector's errors barely change.", ""]
     for name, path in validations.items():
         data = json.loads(Path(path).read_text())
         L += [f"### Validation run, {name}: {data['cases']} cases, {data['elapsed_s'] / 60:.1f} min on {data['jobs']} processes",

@@ -144,7 +144,7 @@ def _check_quad(v: list[Point]) -> list[Point]:
 
 
 class _OpeningModel(BaseModel):
-    model_config = ConfigDict(extra="forbid")
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
     id: str = Field(min_length=1)
     outline: list[Point]
 
@@ -155,7 +155,7 @@ class _OpeningModel(BaseModel):
 
 
 class _DesignModel(BaseModel):
-    model_config = ConfigDict(extra="allow")
+    model_config = ConfigDict(extra="allow", allow_inf_nan=False)
     panel_id: str = Field(min_length=1)
     outline: list[Point]
     thickness: float = Field(gt=0, le=2000, description="profile height in mm")

@@ -22,7 +22,7 @@ from .errors import CameraError, DesignError, ImageError, InputError, OutputExis
 
 __all__ = [
     "read_image", "read_camera", "write_camera", "camera_to_yaml_text", "read_design", "read_json",
-    "write_json", "write_image", "sha256_file", "check_output", "write_text", "write_bytes",
+    "write_json", "write_image", "sha256_file", "check_output", "check_outputs_distinct", "write_text", "write_bytes",
 ]
 
 
@@ -72,6 +72,18 @@ def write_image(path, image: np.ndarray, force: bool = False, inputs=()) -> Path
 
 
 # ------------------------------------------------------------------ outputs
+def check_outputs_distinct(*paths) -> None:
+    """Refuse two outputs of one command that name the same file (the second would replace the first)."""
+    seen = {}
+    for q in paths:
+        if q is None:
+            continue
+        key = os.path.abspath(q)
+        if key in seen:
+            raise OutputExistsError(f"two outputs name the same file: {q}")
+        seen[key] = q
+
+
 def check_output(path, force: bool = False, inputs=()) -> Path:
     """Refuse an output path that is an input, or an existing file without ``force``."""
     p = Path(path)
@@ -82,12 +94,11 @@ def check_output(path, force: bool = False, inputs=()) -> Path:
         raise OutputExistsError(f"output path is a directory: {p}")
     if p.exists() and not force:
         raise OutputExistsError(f"output file exists: {p} (use --force to replace it)")
-    if not p.parent.exists():
-        p.parent.mkdir(parents=True, exist_ok=True)
     return p
 
 
 def _atomic_write(p: Path, data: bytes) -> None:
+    p.parent.mkdir(parents=True, exist_ok=True)  # only now, when there is something to write
     fd, tmp = tempfile.mkstemp(dir=p.parent, prefix=f".{p.name}.", suffix=p.suffix or ".tmp")
     try:
         with os.fdopen(fd, "wb") as f:
@@ -135,6 +146,7 @@ def read_design(path) -> Design:
 
 # ------------------------------------------------------------------ camera
 def _fs_mat(fs, key, path, required=True):
+    """A numeric matrix (an ``!!opencv-matrix``, a number, or a list of numbers) from a FileStorage node."""
     node = fs.getNode(key)
     if node.empty() or node.isNone():
         if required:
@@ -142,13 +154,25 @@ def _fs_mat(fs, key, path, required=True):
         return None
     if node.isInt() or node.isReal():
         return np.array([[node.real()]])
-    m = node.mat()
+    if node.isSeq():
+        vals = [node.at(i) for i in range(node.size())]
+        if not all(v.isInt() or v.isReal() for v in vals):
+            raise CameraError(f"camera file: {key} must be a list of numbers or an OpenCV matrix: {path}")
+        return np.array([v.real() for v in vals], float)
+    try:
+        m = node.mat() if node.isMap() else None
+    except cv2.error:
+        m = None
     if m is None:
-        if node.isSeq():
-            vals = [node.at(i).real() for i in range(node.size())]
-            return np.array(vals, float)
-        raise CameraError(f"camera file: {key} must be an OpenCV matrix: {path}")
+        raise CameraError(f"camera file: {key} must be an OpenCV matrix (!!opencv-matrix) or a list of numbers: {path}")
     return np.asarray(m, dtype=float)
+
+
+def _fs_int(fs, key, path) -> int:
+    node = fs.getNode(key)
+    if node.empty() or not node.isInt():
+        raise CameraError(f"camera file: {key} must be a whole number of pixels: {path}")
+    return int(node.real())
 
 
 def read_camera(path) -> Camera:
@@ -161,38 +185,47 @@ def read_camera(path) -> Camera:
     if not fs.isOpened():
         raise CameraError(f"camera file cannot be opened as OpenCV FileStorage YAML: {p}")
     try:
-        w = fs.getNode("image_width")
-        h = fs.getNode("image_height")
-        if w.empty() or h.empty():
-            raise CameraError(f"camera file: missing image_width or image_height: {p}")
-        size = (int(w.real()), int(h.real()))
-        if size[0] <= 0 or size[1] <= 0:
-            raise CameraError(f"camera file: image size must be positive, got {size[0]}x{size[1]}: {p}")
-        K = _fs_mat(fs, "camera_matrix", p)
-        if K.shape != (3, 3):
-            raise CameraError(f"camera file: camera_matrix must be 3x3, got {K.shape[0]}x{K.shape[1] if K.ndim > 1 else 1}: {p}")
-        if not np.all(np.isfinite(K)) or K[0, 0] <= 0 or K[1, 1] <= 0 or K[2, 2] != 1:
-            raise CameraError(f"camera file: camera_matrix needs positive focal lengths and K[2][2] = 1: {p}")
-        D = _fs_mat(fs, "distortion_coefficients", p).ravel()
-        if len(D) not in (4, 5, 8, 12, 14):
-            raise CameraError(f"camera file: distortion_coefficients must have 4, 5, 8, 12 or 14 values, got {len(D)}: {p}")
-        rvec = _fs_mat(fs, "rvec", p, required=False)
-        tvec = _fs_mat(fs, "tvec", p, required=False)
-        if (rvec is None) != (tvec is None):
-            raise CameraError(f"camera file: rvec and tvec must be given together: {p}")
-        if rvec is not None and (rvec.size != 3 or tvec.size != 3):
-            raise CameraError(f"camera file: rvec and tvec must be 3x1: {p}")
-        istd = _fs_mat(fs, "intrinsics_std", p, required=False)
-        pcov = _fs_mat(fs, "pose_covariance", p, required=False)
-        if pcov is not None and pcov.size != 36:
-            raise CameraError(f"camera file: pose_covariance must be 6x6: {p}")
-        extra = {}
-        for key in ("rms_reprojection_px", "calibrated_at", "registered_at"):
-            n = fs.getNode(key)
-            if not n.empty():
-                extra[key] = n.real() if (n.isReal() or n.isInt()) else n.string()
+        return _camera_from_fs(fs, p)
+    except cv2.error:
+        raise CameraError(f"camera file: unexpected structure (not the keys of docs/formats.md): {p}") from None
     finally:
         fs.release()
+
+
+def _camera_from_fs(fs, p) -> Camera:
+    size = (_fs_int(fs, "image_width", p), _fs_int(fs, "image_height", p))
+    if size[0] <= 0 or size[1] <= 0:
+        raise CameraError(f"camera file: image size must be positive, got {size[0]}x{size[1]}: {p}")
+    K = _fs_mat(fs, "camera_matrix", p)
+    if K.shape != (3, 3):
+        raise CameraError(f"camera file: camera_matrix must be 3x3, got {K.shape[0]}x{K.shape[1] if K.ndim > 1 else 1}: {p}")
+    if not np.all(np.isfinite(K)) or K[0, 0] <= 0 or K[1, 1] <= 0 or K[2, 2] != 1:
+        raise CameraError(f"camera file: camera_matrix needs positive focal lengths and K[2][2] = 1: {p}")
+    D = _fs_mat(fs, "distortion_coefficients", p).ravel()
+    if len(D) not in (4, 5, 8, 12, 14):
+        raise CameraError(f"camera file: distortion_coefficients must have 4, 5, 8, 12 or 14 values, got {len(D)}: {p}")
+    rvec = _fs_mat(fs, "rvec", p, required=False)
+    tvec = _fs_mat(fs, "tvec", p, required=False)
+    if (rvec is None) != (tvec is None):
+        raise CameraError(f"camera file: rvec and tvec must be given together: {p}")
+    if rvec is not None and (rvec.size != 3 or tvec.size != 3):
+        raise CameraError(f"camera file: rvec and tvec must be 3x1: {p}")
+    istd = _fs_mat(fs, "intrinsics_std", p, required=False)
+    if istd is not None and (istd.size != 4 + D.size or not np.all(np.isfinite(istd)) or np.any(istd < 0)):
+        raise CameraError(f"camera file: intrinsics_std must hold {4 + D.size} standard deviations >= 0 "
+                          f"(fx, fy, cx, cy, then one per distortion coefficient): {p}")
+    pcov = _fs_mat(fs, "pose_covariance", p, required=False)
+    if pcov is not None:
+        if pcov.size != 36 or not np.all(np.isfinite(pcov)):
+            raise CameraError(f"camera file: pose_covariance must be a finite 6x6 matrix: {p}")
+        pcov = pcov.reshape(6, 6)
+        if not np.allclose(pcov, pcov.T, rtol=1e-6, atol=1e-12) or np.linalg.eigvalsh(0.5 * (pcov + pcov.T)).min() < -1e-9 * max(1.0, np.abs(pcov).max()):
+            raise CameraError(f"camera file: pose_covariance must be symmetric positive semi-definite: {p}")
+    extra = {}
+    for key in ("rms_reprojection_px", "calibrated_at", "registered_at"):
+        n = fs.getNode(key)
+        if not n.empty():
+            extra[key] = n.real() if (n.isReal() or n.isInt()) else n.string()
     for name, arr in (("distortion_coefficients", D), ("rvec", rvec), ("tvec", tvec)):
         if arr is not None and not np.all(np.isfinite(arr)):
             raise CameraError(f"camera file: {name} has non-finite values: {p}")

@@ -111,7 +111,7 @@ Corner = Annotated[list[float], Field(min_length=3, max_length=3)]
 
 
 class _MarkerModel(BaseModel):
-    model_config = ConfigDict(extra="forbid")
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
     id: int = Field(ge=0, strict=True)
     corners_mm: Annotated[list[Corner], Field(min_length=4, max_length=4)]
 
@@ -142,7 +142,7 @@ class _MarkerModel(BaseModel):
 
 
 class _MarkersModel(BaseModel):
-    model_config = ConfigDict(extra="forbid")
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
     dictionary: str
     markers: list[_MarkerModel] = Field(min_length=1)
     description: str | None = None

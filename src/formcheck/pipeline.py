@@ -187,8 +187,9 @@ def _register(gray, cam, markers, camera_moves, hashes):
         from . import io as fio
         from .markers import read_markers
 
+        m = read_markers(markers)  # checks that the file exists and is valid first
         hashes["markers"] = {"path": str(markers), "sha256": fio.sha256_file(markers)}
-        markers = read_markers(markers)
+        markers = m
     res = refine_pose(gray, cam, markers)
     reg = {"pose_source": "markers", "markers_found": list(res.markers_found),
            "markers_missing": list(res.markers_missing), "rms_px": res.rms_px,

@@ -15,15 +15,26 @@ __all__ = ["to_gray", "undistort", "roi_around", "equalize"]
 
 
 def to_gray(image: np.ndarray) -> np.ndarray:
-    """Grey uint8 image, shape (H, W), from grey or BGR(A) input."""
+    """Grey uint8 image, shape (H, W), from a grey, BGR or BGRA uint8 array.
+
+    Raises
+    ------
+    ImageError
+        For any other type or shape: formcheck does not guess how to scale 16-bit or float data.
+    """
+    from .errors import ImageError
+
+    if image.dtype != np.uint8:
+        raise ImageError(f"image array must be uint8 (8-bit grey or BGR), got {image.dtype}: convert it first, "
+                         "e.g. (img16 >> 8).astype(np.uint8) or np.clip(f * 255, 0, 255).astype(np.uint8)")
     if image.ndim == 2:
-        return image if image.dtype == np.uint8 else np.clip(image, 0, 255).astype(np.uint8)
+        return image
     if image.ndim == 3 and image.shape[2] in (3, 4):
         code = cv2.COLOR_BGR2GRAY if image.shape[2] == 3 else cv2.COLOR_BGRA2GRAY
-        return cv2.cvtColor(image.astype(np.uint8), code)
+        return cv2.cvtColor(image, code)
     if image.ndim == 3 and image.shape[2] == 1:
-        return image[:, :, 0].astype(np.uint8)
-    raise ValueError(f"unsupported image shape {image.shape}")
+        return image[:, :, 0]
+    raise ImageError(f"unsupported image shape {image.shape}: expected (H, W), (H, W, 3) or (H, W, 4)")
 
 
 def undistort(gray: np.ndarray, camera: Camera) -> tuple[np.ndarray, Camera]:

@@ -65,13 +65,13 @@ class Tolerances:
 
 
 class _Rule(BaseModel):
-    model_config = ConfigDict(extra="forbid")
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
     up_to_mm: float | None = Field(default=None, gt=0)
     tolerance_mm: float = Field(gt=0)
 
 
 class _TolModel(BaseModel):
-    model_config = ConfigDict(extra="forbid")
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
     dimension_rules: list[_Rule] | None = Field(default=None, min_length=1)
     orientation_deg: float | None = Field(default=None, gt=0)
     opening_mm: float | None = Field(default=None, gt=0)

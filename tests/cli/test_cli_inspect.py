@@ -160,6 +160,50 @@ def test_bad_markers_file(scene_dir, tmp_path):
 
 def test_bad_param_value(scene_dir):
     r = run(*_args(scene_dir, "-p", "coarse_search_mm=wide"))
-    assert r.exit_code == 2 and "coarse_search_mm must be a number" in r.output
+    assert r.exit_code == 2 and "coarse_search_mm must be a finite number" in r.output
     r = run(*_args(scene_dir, "-p", "polarity=sideways"))
     assert r.exit_code == 2 and "polarity" in r.output
+
+
+def test_more_bad_inputs_exit_2(scene_dir, tmp_path):
+    afile = tmp_path / "afile"
+    afile.write_text("x")
+    r = run(*_args(scene_dir, "--json", afile / "r.json"))
+    assert r.exit_code == 2 and "formcheck: error:" in r.output
+    r = run(*_args(scene_dir, "--markers", tmp_path / "nope.json"))
+    assert r.exit_code == 2 and "not found" in r.output
+    tol = tmp_path / "t.json"
+    tol.write_text('{"orientation_deg": Infinity}')
+    r = run(*_args(scene_dir, "--tolerances", tol))
+    assert r.exit_code == 2 and "orientation_deg" in r.output
+    r = run(*_args(scene_dir, "--detector", "harris", "-p", "ksize=4"))
+    assert r.exit_code == 2 and "ksize" in r.output
+    r = run(*_args(scene_dir, "-p", "coarse_search_mm=inf"))
+    assert r.exit_code == 2
+    r = run(*_args(scene_dir, "--json", tmp_path / "same.png", "--overlay", tmp_path / "same.png"))
+    assert r.exit_code == 2 and "same file" in r.output, r.output
+    r = run("synth", tmp_path / "s2", "--distortion", "a,b")
+    assert r.exit_code == 2 and "--distortion" in r.output
+
+
+@pytest.mark.parametrize("text, msg", [
+    ("rvec: [0., 0.]", "rvec"),
+    ("camera_matrix: hello", "camera_matrix"),
+    ("intrinsics_std: !!opencv-matrix\n   rows: 1\n   cols: 2\n   dt: d\n   data: [1., 2.]", "intrinsics_std"),
+])
+def test_hand_written_camera_files(scene_dir, tmp_path, text, msg):
+    base = scene_dir["camera"].read_text()
+    key = text.split(":")[0]
+    lines, skip = [], False
+    for line in base.splitlines():
+        if line.startswith(key + ":"):
+            skip = True
+            continue
+        if skip and line.startswith("   "):
+            continue
+        skip = False
+        lines.append(line)
+    cam = tmp_path / "c.yaml"
+    cam.write_text("\n".join(lines) + "\n" + text + "\n")
+    r = run("inspect", scene_dir["image"], "--design", scene_dir["design"], "--camera", cam)
+    assert r.exit_code == 2 and msg in r.output and "Traceback" not in r.output, r.output

@@ -3,6 +3,7 @@
 import numpy as np
 import pytest
 
+import formcheck
 from formcheck.deviation import deviation_vector
 from formcheck.detect import get_detector
 from formcheck.report import build_report
@@ -86,3 +87,31 @@ def test_openings_are_measured():
     assert abs(o["height"]["deviation_mm"] - t["height_deviation_mm"]) < 0.15
     assert abs(o["position_y"]["deviation_mm"] - t["position_deviation_mm"][1]) < 0.15
     assert np.max(np.abs(m.corners_mm - truth)[:, 1]) < 0.15
+
+
+def test_robust_fit_keeps_the_majority_and_flags_a_displaced_stretch():
+    from formcheck.detect.guided import _robust_line
+
+    rng = np.random.default_rng(0)
+    u = np.linspace(20, 2980, 990)
+    for shift in (1.5, 6.0):
+        v = rng.normal(0, 0.03, len(u))
+        v[(u > 800) & (u < 2150)] += shift
+        fit = _robust_line(u, v, np.ones(len(u), bool), 1.5)
+        assert abs(fit["beta"][0]) < 0.05  # the line follows the 55 % majority, not a compromise
+        frac, off = fit["off_line"]
+        assert 0.4 < frac < 0.5 and abs(off - shift) < 0.1
+
+
+def test_displaced_stretch_of_a_side_is_never_a_pass(design, camera):
+    sc = generate(design, camera, Deviations())
+    img = sc.image.copy()
+    # push the middle third of the right side's edge 2 px (about 6 mm) outward
+    top = camera.project([[3000, 500, -200]])[0]
+    bot = camera.project([[3000, 1000, -200]])[0]
+    x = int(round(top[0]))
+    rows = slice(int(top[1]), int(bot[1]))
+    img[rows, x - 30:x + 30] = np.roll(img[rows, x - 30:x + 30], 2, axis=1)
+    r = formcheck.inspect(img, design, camera)
+    assert r.verdict != "pass"
+    assert any("side right" in x and "off the straight line" in x for x in r.reasons), r.reasons

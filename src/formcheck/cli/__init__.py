@@ -55,7 +55,7 @@ def cli():
 
     Lengths are in millimetres, angles in degrees, image positions in pixels.
     Exit codes: 0 pass, 1 fail (out of tolerance), 2 bad input or usage,
-    3 inconclusive (could not be measured reliably).
+    3 inconclusive (could not be measured reliably), 4 internal error (a bug: please report it).
     """
 
 
@@ -74,6 +74,22 @@ def run_guarded(fn, *args, **kwargs):
     except MemoryError:
         click.echo("formcheck: error: out of memory (image too large?)", err=True)
         sys.exit(2)
+    except (click.exceptions.ClickException, click.exceptions.Exit, click.exceptions.Abort, SystemExit):
+        raise  # usage errors: click prints them with exit code 2
+    except OSError as exc:  # a folder that is a file, no permission, disk full, ...
+        where = f": {exc.filename}" if getattr(exc, "filename", None) else ""
+        click.echo(f"formcheck: error: {exc.strerror or exc}{where}", err=True)
+        sys.exit(2)
+    except Exception as exc:  # a bug: say so in one line, with a distinct exit code
+        import cv2
+
+        if isinstance(exc, cv2.error):
+            msg = " ".join(str(exc).split())[-200:]
+            click.echo(f"formcheck: error: OpenCV could not process the input ({msg})", err=True)
+            sys.exit(2)
+        click.echo(f"formcheck: internal error: {type(exc).__name__}: {' '.join(str(exc).split())[:300]} "
+                   "(please report this, with the command and its input files)", err=True)
+        sys.exit(4)
 
 
 def main(argv=None):

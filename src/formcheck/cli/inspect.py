@@ -53,6 +53,7 @@ def _run(cmd, image, design_path, camera_path, json_out, overlay_out, detector, 
     from ..errors import ToleranceError
 
     inputs = [image, design_path, camera_path, tol_path, markers_path]
+    fio.check_outputs_distinct(json_out, overlay_out)
     for out in (json_out, overlay_out):
         if out:
             fio.check_output(out, force, inputs)

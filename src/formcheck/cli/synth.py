@@ -118,8 +118,12 @@ def synth(outdir, width, height, thickness, offsets, rotations, placement, openi
     and the true deviations by the definitions in docs/conventions.md).
     """
     ops = [_floats(o, 4, "--opening") for o in openings]
-    dist = tuple(float(x) for x in distortion.split(","))
-    pl = tuple(float(x) for x in placement.split(","))
+    dist = _floats(distortion, len(distortion.split(",")), "--distortion")
+    if len(dist) not in (4, 5, 8, 12, 14):
+        raise click.BadParameter("--distortion: 4, 5, 8, 12 or 14 OpenCV coefficients")
+    pl = _floats(placement, len(placement.split(",")), "--placement")
+    if len(pl) not in (2, 3):
+        raise click.BadParameter("--placement: dx,dy or dx,dy,deg")
 
     def run():
         markers = None

@@ -80,6 +80,10 @@ class GuidedParams:
         When the vertical face below a measured edge appears narrower than ``edge_on_px``
         pixels, its far edge pulls the estimate; the offset's standard uncertainty is raised by
         up to ``edge_on_bias_px`` pixels (linearly, full at zero width).
+    max_step_mm : float
+        A stretch of a side (over 8 % of its edge points) standing steadily off the line through
+        the rest by more than this is not measured as one straight side (inconclusive: a bent,
+        split or displaced profile); a smaller step widens the side's uncertainty by half of it.
     """
 
     polarity: str = "auto"
@@ -96,6 +100,7 @@ class GuidedParams:
     systematic_px: float = 0.01
     edge_on_px: float = 6.0
     edge_on_bias_px: float = 0.4
+    max_step_mm: float = 1.0
 
     def __post_init__(self):
         from dataclasses import fields
@@ -108,8 +113,8 @@ class GuidedParams:
                 if v not in ("auto", "rising", "falling"):
                     raise InputError(f"polarity must be auto, rising or falling, got {v!r}")
             elif not (v is None and f.name == "fine_halfwidth_mm"):
-                if isinstance(v, bool) or not isinstance(v, (int, float)) or not v == v or v < 0:
-                    raise InputError(f"detector parameter {f.name} must be a number >= 0, got {v!r}")
+                if isinstance(v, bool) or not isinstance(v, (int, float)) or not np.isfinite(v) or v < 0:
+                    raise InputError(f"detector parameter {f.name} must be a finite number >= 0, got {v!r}")
 
 
 @dataclass(frozen=True)
@@ -397,20 +402,42 @@ def _wls_line(x, y, w):
     return np.array([a, b]), np.array([[sxx, -sx], [-sx, sw]]) / det
 
 
+def _initial_line(uu, vv, tol, n_seg: int = 6):
+    """A starting line that follows the majority of the points, not a compromise between two
+    stretches: through the medians of two of ``n_seg`` stretches of the side, the pair whose line
+    has the most points within ``tol``."""
+    edges = np.linspace(0, len(uu), n_seg + 1).astype(int)
+    med = [(np.median(uu[a:b]), np.median(vv[a:b])) for a, b in zip(edges[:-1], edges[1:]) if b - a >= 3]
+    best, best_n = None, -1
+    for i in range(len(med)):
+        for j in range(i + 1, len(med)):
+            (u1, v1), (u2, v2) = med[i], med[j]
+            if u2 == u1:
+                continue
+            b = (v2 - v1) / (u2 - u1)
+            a = v1 - b * u1
+            n = int(np.count_nonzero(np.abs(vv - (a + b * uu)) < tol))
+            if n > best_n:
+                best, best_n = np.array([a, b]), n
+    return best if best is not None else _wls_line(uu, vv, np.ones_like(uu))[0]
+
+
 def _robust_line(u, v, ok, gsd):
     """Tukey IRLS fit of v = a + b·u on ok points; returns dict or None."""
     uu, vv = u[ok], v[ok]
     if len(uu) < 5:
         return None
-    w = np.ones_like(uu)
     floor = 0.05 * gsd
+    beta = _initial_line(uu, vv, max(0.25 * gsd, 3 * floor))
+    w = np.ones_like(uu)
     for it in range(8):
         w_old = w
-        beta, _ = _wls_line(uu, vv, w)
+        if it > 0:
+            beta, _ = _wls_line(uu, vv, w)
         r = vv - (beta[0] + beta[1] * uu)
         if it < 3:  # the robust scale settles within a few iterations; then only the weights move
-            rs = r[w > 0] if np.any(w > 0) else r
-            sig = max(1.4826 * float(np.median(np.abs(rs - np.median(rs)))), floor)
+            rs = r[w > 0] if np.count_nonzero(w) > 5 else r
+            sig = max(1.4826 * float(np.median(np.abs(rs))), floor)  # about the line, not the residuals' median
         c = 4.685 * sig
         w = np.where(np.abs(r) < c, (1 - (r / c) ** 2) ** 2, 0.0)
         if it > 2 and np.max(np.abs(w - w_old)) < 1e-3:
@@ -439,7 +466,36 @@ def _robust_line(u, v, ok, gsd):
     sm = np.convolve(r_in, np.ones(win) / win, mode="valid") if len(r_in) >= win else np.array([np.mean(r_in)])
     idx_ok = np.nonzero(ok)[0][inl]
     return {"beta": beta, "cov": cov, "rms": float(np.sqrt(np.mean(r_in**2))), "straight": float(np.max(np.abs(sm))),
-            "inliers": idx_ok, "n": int(inl.sum()), "rho": rho, "resid": full_r}
+            "inliers": idx_ok, "n": int(inl.sum()), "rho": rho, "resid": full_r,
+            "off_line": _off_line_stretch(r[~inl], np.nonzero(~inl)[0], len(uu), sig)}
+
+
+def _off_line_stretch(r_out, pos_out, n_ok, sig, min_frac: float = 0.08):
+    """A long stretch of edge points that agree with each other but not with the line.
+
+    Clutter rejected by the robust fit scatters; a bent, split or displaced profile gives a run
+    of consecutive edge points standing off the line by a steady amount. Returns
+    ``(fraction of the side's edge points, median offset)`` of the longest such run, or None.
+    ``pos_out`` are the outliers' positions among the side's edge points, in order along it.
+    """
+    if len(pos_out) < max(10, min_frac * n_ok):
+        return None
+    # runs of outliers, allowing gaps of a few points (shadows, rebar crossing)
+    breaks = np.nonzero(np.diff(pos_out) > 4)[0]
+    starts = np.r_[0, breaks + 1]
+    ends = np.r_[breaks + 1, len(pos_out)]
+    best = None
+    for a, b in zip(starts, ends):
+        if b - a < max(10, min_frac * n_ok):
+            continue
+        seg = r_out[a:b]
+        med = float(np.median(seg))
+        spread = 1.4826 * float(np.median(np.abs(seg - med)))
+        if abs(med) > 3.0 * sig and spread < 0.35 * abs(med):
+            frac = (b - a) / n_ok
+            if best is None or frac > best[0]:
+                best = (float(frac), med)
+    return best
 
 
 def detect(gray: np.ndarray, camera: Camera, design: Design, **params) -> Detection:
@@ -523,6 +579,12 @@ def detect(gray: np.ndarray, camera: Camera, design: Design, **params) -> Detect
                        f"(needs {100 * p.min_fraction_seen:.0f}%)")
                 reasons.append(why)
                 sides.append(SideStats(**{**stats.__dict__, "reason": why}))
+            elif fit["off_line"] is not None and abs(fit["off_line"][1]) > p.max_step_mm:
+                fr, off = fit["off_line"]
+                why = (f"side {names[i]}: {100 * fr:.0f}% of its edge stands {off:+.1f} mm off the straight line "
+                       "through the rest (a bent, split or displaced profile?): not measured as one straight side")
+                reasons.append(why)
+                sides.append(SideStats(**{**stats.__dict__, "reason": why}))
             elif fit["rms"] > p.max_rms_px * gsd:
                 why = (f"side {names[i]}: edge residual {fit['rms']:.2f} mm RMS is far above the noise level "
                        f"(limit {p.max_rms_px * gsd:.2f} mm): not a clean formwork edge")
@@ -535,8 +597,13 @@ def detect(gray: np.ndarray, camera: Camera, design: Design, **params) -> Detect
             seen_ends[i, 1] = u[inl].max() >= band.length - reach
             x[2 * i:2 * i + 2] = fit["beta"]
             cov[2 * i:2 * i + 2, 2 * i:2 * i + 2] = fit["cov"]
-            # the estimator's bias does not average out along the side: a systematic floor on its offset
-            cov[2 * i, 2 * i] += (p.systematic_px * gsd) ** 2
+            if fit["off_line"] is not None:
+                # a small step along the side (a joint between profiles): the side's position is
+                # uncertain by the step
+                fr, off = fit["off_line"]
+                cov[2 * i, 2 * i] += (0.5 * off) ** 2
+                warnings_side.append(f"side {names[i]}: {100 * fr:.0f}% of its edge stands {off:+.2f} mm off the "
+                                     "line through the rest; uncertainty raised accordingly")
             d_face = faces[c.id][i][1]
             if d_face is not None and d_face < p.edge_on_px:
                 # the face below the edge is seen nearly edge-on: its bottom edge (opposite polarity)
@@ -547,6 +614,10 @@ def detect(gray: np.ndarray, camera: Camera, design: Design, **params) -> Detect
                                      f"uncertainty raised by {2 * bias:.2f} mm")
             P = band.start + u[inl][:, None] * band.d + v[inl][:, None] * band.m
             pts_px.append(camera.project(to_3d(P[:: max(1, len(P) // 400)], z)))
+        # the estimator's bias does not average out along a side, and may push every side the same
+        # way (blur asymmetry): a systematic floor on the offsets, fully correlated between sides
+        a_idx = np.arange(0, 8, 2)
+        cov[np.ix_(a_idx, a_idx)] += (p.systematic_px * gsd) ** 2
         # corner i joins side i-1 (its end) and side i (its start)
         corners_seen = np.array([seen_ends[i - 1, 1] and seen_ends[i, 0] for i in range(4)])
         label = "panel" if c.id == "outline" else f"opening {c.id}"

@@ -70,6 +70,13 @@ def detect(gray: np.ndarray, camera: Camera, design: Design, *, block_size: int 
     clahe : bool
         Apply local contrast correction first.
     """
+    from ..errors import InputError
+
+    if ksize not in (1, 3, 5, 7) or block_size < 2 or subpix_window_px < 1 or nms_radius_px < 1:
+        raise InputError("harris parameters: ksize must be 1, 3, 5 or 7, block_size at least 2, "
+                         "subpix_window_px and nms_radius_px at least 1")
+    if not (0 < rel_threshold < 1) or search_radius_px <= 0 or corner_sigma_px <= 0 or roi_margin_px < 0:
+        raise InputError("harris parameters: rel_threshold in (0, 1), search_radius_px and corner_sigma_px > 0")
     und, cam_u = undistort(gray, camera)
     z = edge_height_mm(design)
     projected = {c.id: project_contour(c, cam_u, z) for c in design.contours}
