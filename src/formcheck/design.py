@@ -41,8 +41,8 @@ def contour_sides(corners) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         Start corner, unit direction (corner i → i+1) and unit outward normal of each side.
     """
     c = np.asarray(corners, float)
-    d = np.roll(c, -1, axis=0) - c
-    d = d / np.linalg.norm(d, axis=1, keepdims=True)
+    d = c[np.r_[1:len(c), 0]] - c
+    d = d / np.sqrt((d * d).sum(axis=1))[:, None]
     n = np.column_stack([d[:, 1], -d[:, 0]])
     return c, d, n
 

@@ -23,7 +23,7 @@ import numpy as np
 from .design import contour_sides
 
 __all__ = [
-    "wrap_deg", "side_angles_deg", "deviation_vector", "DEVIATION_FIELDS", "position_in_panel",
+    "wrap_deg", "deviation_vector", "DEVIATION_FIELDS", "position_in_panel",
     "propagate", "line_intersection",
 ]
 
@@ -45,20 +45,6 @@ def wrap_deg(a):
 _NEXT = np.array([1, 2, 3, 0])
 
 
-def side_angles_deg(corners) -> np.ndarray:
-    """Angle of each side (corner i → i+1) from +x toward +y, degrees, shape (N,)."""
-    c = np.asarray(corners, float)
-    d = np.roll(c, -1, axis=0) - c
-    return np.degrees(np.arctan2(d[:, 1], d[:, 0]))
-
-
-def _sides(c):
-    """Directions (corner i → i+1) and unit outward normals of a quadrilateral, (4, 2) each."""
-    d = c[_NEXT] - c
-    d = d / np.sqrt((d**2).sum(axis=1))[:, None]
-    return d, np.column_stack([d[:, 1], -d[:, 0]])
-
-
 def deviation_vector(measured, design) -> np.ndarray:
     """All deviations of a four-sided contour, in the order of :data:`DEVIATION_FIELDS`.
 
@@ -75,7 +61,7 @@ def deviation_vector(measured, design) -> np.ndarray:
     """
     m = np.asarray(measured, float)
     d = np.asarray(design, float)
-    dd, n = _sides(d)
+    _, dd, n = contour_sides(d)
     dm = m[_NEXT] - m
     offsets = ((0.5 * (m + m[_NEXT]) - 0.5 * (d + d[_NEXT])) * n).sum(axis=1)
     orient = wrap_deg(np.degrees(np.arctan2(dm[:, 1], dm[:, 0]) - np.arctan2(dd[:, 1], dd[:, 0])))

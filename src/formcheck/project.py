@@ -11,7 +11,7 @@ import numpy as np
 from .camera import Camera
 from .design import Contour, Design
 
-__all__ = ["edge_height_mm", "project_contour", "project_design", "to_3d"]
+__all__ = ["edge_height_mm", "project_contour", "to_3d"]
 
 
 def edge_height_mm(design: Design) -> float:
@@ -33,9 +33,3 @@ def project_contour(contour: Contour, camera: Camera, z_mm: float, samples_per_s
     t = np.linspace(0.0, 1.0, samples_per_side, endpoint=False)[:, None]
     pts = np.concatenate([c[i] + t * (c[(i + 1) % 4] - c[i]) for i in range(4)])
     return camera.project(to_3d(pts, z_mm))
-
-
-def project_design(design: Design, camera: Camera) -> dict[str, np.ndarray]:
-    """Projected corners of every contour at the measured edge height, {id: (4, 2) px}."""
-    z = edge_height_mm(design)
-    return {c.id: project_contour(c, camera, z) for c in design.contours}

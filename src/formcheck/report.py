@@ -13,7 +13,7 @@ through the exact deviation definitions (:func:`formcheck.deviation.propagate`).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -64,7 +64,6 @@ class InspectionResult:
     detection: Detection
     design: Design
     camera: Camera
-    extra: dict = field(default_factory=dict)
 
     @property
     def exit_code(self) -> int:

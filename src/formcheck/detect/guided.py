@@ -9,23 +9,25 @@ How it works (``docs/detector.md`` explains the choices):
    is a rectified strip in table millimetres, so a found edge position is already a table
    coordinate.
 2. **Coarse search** (the panel may stand centimetres off its design position, a side may be
-   rotated by a few degrees): in a wide band (±``coarse_search_mm``) a Radon-like search over
-   angle and offset scores each candidate straight edge by the 60th percentile of the
-   polarity-signed gradient along it (a line seen over 40 % of the side scores; blobs do not).
-   A candidate must pass the *profile test*: beyond it, toward the formwork, the image must stay
-   at the new level for ``strip_mm`` (the profile's top face), which rejects painted plotter
-   lines, rebar and other thin stripes. The strongest passing candidate wins.
-3. **Polarity.** With ``polarity="auto"`` both polarities are tried; the one whose coarse
-   outline is most consistent with the design (smallest |width| + |height| deviation, which a
-   placement error does not affect) is kept. The wrong polarity locks onto the profile's outer
-   edge or the bottom of its inner face and gives tens of millimetres of size error.
-4. **Fine measurement**: one profile per image pixel along the side, sampled every half pixel
-   in a narrow window around the coarse line; the polarity-signed derivative's peak, refined by
-   a parabola, is the edge point.
-5. **Robust fit**: a Tukey-weighted line fit rejects what crosses the band (rebar ends,
-   magnets, stains, shadow borders, an occluder's edge); the inliers' residuals give the line's
-   covariance (inflated for the residuals' correlation along the side), its RMS, and the
-   straightness (largest deviation of the smoothed edge from the line).
+   rotated by a few degrees): in a wide band (±``coarse_search_mm``) the polarity-signed
+   derivative's peaks in every column vote in a Hough accumulator over angle and offset. A
+   candidate line must pass the *profile test*: beyond it, toward the formwork, the image
+   stays at the new level for ``strip_mm`` (the profile's top face), which rejects painted
+   plotter lines, rebar and other thin stripes. The passing line with the largest support x
+   step wins; a same-polarity candidate at the predicted parallax inward of a comparable one
+   is taken for the bottom edge of the inner face and dropped.
+3. **Polarity** (``polarity="auto"``): the polarity whose coarse outline best fits the design's
+   size (the wrong one locks onto outer edges or face bottoms: tens of mm off); when both fit
+   within 3 mm, per-side votes from the edge geometry decide.
+4. **Fine measurement**: one profile every third pixel along the side, sampled every pixel
+   (bicubic, from the Gaussian-smoothed image's gradient, σ = 0.7 px) in a narrow window
+   around the coarse line; the peak of the polarity-signed derivative is refined by a parabola
+   through the logs of the three samples around it (exact for a Gaussian-blurred step).
+5. **Robust fit**: a Tukey-weighted line fit, started from the line through the majority of the
+   points, rejects what crosses the band (rebar ends, magnets, stains, shadow borders, an
+   occluder's edge); a long stretch standing steadily off the line (a bent, split or displaced
+   profile) is reported instead of dropped. The inliers' residuals give the line's covariance
+   (inflated for their correlation along the side), its RMS, and the straightness.
 6. Corners are the intersections of adjacent lines (:func:`formcheck.detect.lines_to_corners`).
 """
 
@@ -318,10 +320,10 @@ def _coarse_side(gray, camera, band: _Band, z, gsd, p: GuidedParams, P: float | 
 def _fine_side(gray, camera, band: _Band, z, gsd, coarse: _Coarse, s: int, p: GuidedParams):
     """Sub-pixel edge points along one side: u (mm), v (mm) and the mask of columns that have one.
 
-    The image is smoothed (Gaussian, σ = 1 px) and differentiated in the pixel domain; the
-    directional derivative across the edge is sampled every half pixel along a window around
-    the coarse line, and its peak is refined by a parabola through the log of the three samples
-    around it (exact for a Gaussian-blurred step).
+    The image is smoothed (Gaussian, σ = 0.7 px) and differentiated in the pixel domain; the
+    directional derivative across the edge is sampled every pixel (bicubic) along a window
+    around the coarse line, and its peak is refined by a parabola through the log of the three
+    samples around it (exact for a Gaussian-blurred step).
     """
     h = p.fine_halfwidth_mm or max(3.0, 2.5 * _coarse_step_mm(gsd) + 1.0)
     du = max(3.0 * gsd, 0.5)  # a profile every third pixel: neighbours share the blur anyway
@@ -369,7 +371,7 @@ def _fine_side(gray, camera, band: _Band, z, gsd, coarse: _Coarse, s: int, p: Gu
 
 
 def _sample_gradient(gray, px_x, px_y, sigma_px: float = 0.7):
-    """Image gradient (per pixel) of the Gaussian-smoothed image, bilinearly sampled at float positions."""
+    """Image gradient (per pixel) of the Gaussian-smoothed image, sampled (bicubic) at float positions."""
     H, W = gray.shape
     pad = int(np.ceil(3 * sigma_px)) + 3
     x0 = int(max(0, np.floor(px_x.min()) - pad))
