@@ -105,6 +105,7 @@ def calibrate(images, charuco, chessboard, square_mm, marker_mm, dictionary, out
         from ..errors import CameraError, ImageError
 
         inputs = [*images, keep_pose_from]
+        fio.check_outputs_distinct(out, json_out)
         fio.check_output(out, force, inputs)
         if json_out:
             fio.check_output(json_out, force, inputs)

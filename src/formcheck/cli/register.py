@@ -68,6 +68,7 @@ def register(image, camera_path, markers_path, points_path, out, min_markers, js
         if bool(markers_path) == bool(points_path):
             raise click.UsageError("give exactly one of --markers or --points")
         inputs = [image, camera_path, markers_path, points_path]
+        fio.check_outputs_distinct(out, json_out)
         fio.check_output(out, force, inputs)
         if json_out:
             fio.check_output(json_out, force, inputs)
