@@ -186,11 +186,11 @@ def main(argv=None):
     print(f"speed: imread {sp['imread_s'][0] * 1000:.1f} ms, inspect {sp['inspect_s'][0] * 1000:.1f} ms", file=sys.stderr)
     su = startup(5)
     acc = {}
-    if not a.skip_accuracy:
+    vals = dict(v.split("=", 1) for v in a.validation)
+    if not a.skip_accuracy and not vals:  # the validation runs, when given, are the accuracy figures
         for scene in ("ideal", "realistic") if _has_realistic() else ("ideal",):
             acc[scene] = accuracy(scene, a.accuracy_cases)
             print(f"accuracy {scene}: done", file=sys.stderr)
-    vals = dict(v.split("=", 1) for v in a.validation)
     text = render_md(sp, su, acc, vals)
     Path(a.out).parent.mkdir(parents=True, exist_ok=True)
     Path(a.out).write_text(text)

@@ -147,7 +147,8 @@ def inspect(image, design, camera, *, detector: str = "guided", tolerances: Tole
         cam, registration, unmeasurable = _register(gray, cam, markers, camera_moves, hashes)
     if cam.has_pose or unmeasurable is None:
         check_fit(gray, cam, des)  # without a pose (and no markers) this raises
-    if gray[::7, ::7].std() < 1.0 and unmeasurable is None:
+    sub = gray[::16, ::16]
+    if int(sub.max()) - int(sub.min()) < 3 and unmeasurable is None:
         unmeasurable = "the image is blank (no contrast at all)"
     detect = get_detector(detector)
     import cv2

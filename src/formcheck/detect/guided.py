@@ -201,7 +201,8 @@ def _column_peaks(G: np.ndarray, thr: float, k: int = 6):
     Gm, G0, Gp = G[:-2], G[1:-1], G[2:]
     cand = np.where((G0 > Gm) & (G0 >= Gp) & (G0 > thr), G0, -np.inf)
     k = min(k, cand.shape[0])
-    top = np.argpartition(-cand, k - 1, axis=0)[:k]  # (k, Nu) rows of the k largest per column
+    # rows of the k largest per column (partitioned along contiguous memory: transposed)
+    top = np.argpartition(-np.ascontiguousarray(cand.T), k - 1, axis=1)[:, :k].T  # (k, Nu)
     c = np.broadcast_to(np.arange(cand.shape[1]), top.shape)
     val = cand[top, c]
     keep = np.isfinite(val)
@@ -270,9 +271,8 @@ def _coarse_side(gray, camera, band: _Band, z, gsd, p: GuidedParams, P: float | 
             v0 = -V + (b + 1.5) * dv
             # refine with the points near this line
             near = np.abs(v_pt - (v0 + uu * slopes[j])) < 2.5 * dv
-            if near.sum() >= 3:
-                A_ = np.column_stack([np.ones(near.sum()), uu[near]])
-                (v0r, sl), *_ = np.linalg.lstsq(A_, v_pt[near], rcond=None)
+            if near.sum() >= 3 and np.ptp(uu[near]) > 0:
+                (v0r, sl), _ = _wls_line(uu[near], v_pt[near], np.ones(int(near.sum())))
             else:
                 v0r, sl = v0, slopes[j]
             lo = max(0, b - gap - 1)
@@ -408,20 +408,22 @@ def _initial_line(uu, vv, tol, n_seg: int = 6):
     """A starting line that follows the majority of the points, not a compromise between two
     stretches: through the medians of two of ``n_seg`` stretches of the side, the pair whose line
     has the most points within ``tol``."""
-    edges = np.linspace(0, len(uu), n_seg + 1).astype(int)
-    med = [(np.median(uu[a:b]), np.median(vv[a:b])) for a, b in zip(edges[:-1], edges[1:]) if b - a >= 3]
-    best, best_n = None, -1
-    for i in range(len(med)):
-        for j in range(i + 1, len(med)):
-            (u1, v1), (u2, v2) = med[i], med[j]
-            if u2 == u1:
-                continue
-            b = (v2 - v1) / (u2 - u1)
-            a = v1 - b * u1
-            n = int(np.count_nonzero(np.abs(vv - (a + b * uu)) < tol))
-            if n > best_n:
-                best, best_n = np.array([a, b]), n
-    return best if best is not None else _wls_line(uu, vv, np.ones_like(uu))[0]
+    m = len(uu) // n_seg
+    if m < 3:
+        return _wls_line(uu, vv, np.ones_like(uu))[0]
+    med = np.column_stack([np.median(uu[: m * n_seg].reshape(n_seg, m), axis=1),
+                           np.median(vv[: m * n_seg].reshape(n_seg, m), axis=1)])
+    i, j = np.triu_indices(len(med), 1)
+    du = med[j, 0] - med[i, 0]
+    good = du != 0
+    if not np.any(good):
+        return _wls_line(uu, vv, np.ones_like(uu))[0]
+    i, j, du = i[good], j[good], du[good]
+    b = (med[j, 1] - med[i, 1]) / du
+    a = med[i, 1] - b * med[i, 0]
+    counts = (np.abs(vv[None, :] - (a[:, None] + b[:, None] * uu[None, :])) < tol).sum(axis=1)
+    k = int(np.argmax(counts))
+    return np.array([a[k], b[k]])
 
 
 def _robust_line(u, v, ok, gsd):
