@@ -601,6 +601,9 @@ def detect(gray: np.ndarray, camera: Camera, design: Design, **params) -> Detect
             seen_ends[i, 1] = u[inl].max() >= band.length - reach
             x[2 * i:2 * i + 2] = fit["beta"]
             cov[2 * i:2 * i + 2, 2 * i:2 * i + 2] = fit["cov"]
+            # the edge wanders about its line by up to the straightness (clutter close to the edge,
+            # a slight bow): local effects that do not average out; half of it on the offset
+            cov[2 * i, 2 * i] += (0.5 * fit["straight"]) ** 2
             if fit["off_line"] is not None:
                 # a small step along the side (a joint between profiles): the side's position is
                 # uncertain by the step
