@@ -89,10 +89,11 @@ def startup(repeats: int) -> dict:
     exe = Path(sys.executable).with_name("formcheck")
     cmd = [str(exe), "inspect", "--help"] if exe.exists() else [sys.executable, "-m", "formcheck.cli", "inspect", "--help"]
     t = _median_time(lambda: subprocess.run(cmd, capture_output=True, check=True), repeats)
-    imp = subprocess.run([sys.executable, "-X", "importtime", "-c", "import formcheck.cli.inspect"],
-                         capture_output=True, text=True).stderr.strip().splitlines()
+    code = ("import formcheck.cli.inspect, formcheck.pipeline, formcheck.detect.guided, formcheck.report, "
+            "formcheck.overlay, formcheck.io")
+    t_imp = _median_time(lambda: subprocess.run([sys.executable, "-c", code], check=True), repeats)
     return {"inspect_help_s": t, "command": " ".join(Path(c).name if i == 0 else c for i, c in enumerate(cmd)),
-            "import_lines": len(imp)}
+            "inspect_imports_s": t_imp}
 
 
 def accuracy(scene: str, n: int, image_size=(2592, 1944)) -> dict:
@@ -144,7 +145,10 @@ def render_md(sp: dict, su: dict, acc: dict, validations: dict) -> str:
         L += ["", "Inside the guided detector (one run):", "", "| sub-stage | time |", "|---|---|"]
         for k, v in sp["guided_substages_s"].items():
             L.append(f"| {k} | {1000 * v:.1f} ms |")
-    L += ["", "## Start-up", "", f"`{su['command']}`: {_fmt_s(su['inspect_help_s'])} (requirement: under 1 s).", ""]
+    L += ["", "## Start-up", "", "Requirement: under 1 s.", "",
+          f"- `{su['command']}`: {_fmt_s(su['inspect_help_s'])};",
+          f"- a fresh Python importing everything `inspect` runs (OpenCV, NumPy, pydantic, the pipeline): "
+          f"{_fmt_s(su['inspect_imports_s'])}.", ""]
     L += ["## Accuracy on generated scenes", "",
           "Errors of the measured deviations against the generator's truth, on the paper's protocol "
           "(7 values each of left/right side orientation -1.5..1.5°, width and height deviation -15..15 mm), "
