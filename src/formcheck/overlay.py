@@ -157,7 +157,7 @@ def _banner(img, result: InspectionResult, s: float, px_per_mm: float | None = N
                 max(2, int(round(2.5 * s))), cv2.LINE_AA)
     lines = list(result.reasons[:3])
     if px_per_mm:
-        lines.append(f"arrows: side offset from its design position, 1 mm = {px_per_mm:.0f} px; red out = outward "
-                     "(oversize), blue in = inward (undersize); yellow = design outline")
+        lines.append(f"arrows: side offset from design, 1 mm = {px_per_mm:.0f} px; red = outward, blue = inward; "
+                     "yellow = design")
     for k, line in enumerate(lines):
         _text(img, line[:140], (15 * s, h + (k + 1) * 32 * s), 0.55 * s, WHITE, max(1, int(round(1.2 * s))))

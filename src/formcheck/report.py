@@ -175,9 +175,12 @@ def build_report(design: Design, camera: Camera, det: Detection, tol: Tolerances
     rep["height"] = _entry(v[F["height"]], u[F["height"]], -th, th,
                            {"design_mm": _num(H), "measured_mm": _num(H + v[F["height"]])})
     statuses += [rep["width"]["status"], rep["height"]["status"]]
-    for label, key in (("width", "width"), ("height", "height")):
+    for key, t in (("width", tw), ("height", th)):
         if rep[key]["status"] == FAIL:
-            reasons.append(f"{label} deviation {v[F[key]]:+.1f} mm is outside ±{tw if key == 'width' else th:g} mm")
+            reasons.append(f"{key} deviation {v[F[key]]:+.1f} mm is outside ±{t:g} mm")
+        elif rep[key]["status"] == INCONCLUSIVE:
+            reasons.append(f"{key} deviation {v[F[key]]:+.2f} ± {u[F[key]]:.2f} mm is within its uncertainty of "
+                           f"the ±{t:g} mm limit")
     sides_by_name = {s.name: s for s in outline.sides}
     for i, name in enumerate(SIDE_NAMES):
         o, uo = v[F[f"orientation_{name}"]], u[F[f"orientation_{name}"]]
@@ -203,8 +206,14 @@ def build_report(design: Design, camera: Camera, det: Detection, tol: Tolerances
         statuses.append(status)
         if st_o == FAIL:
             reasons.append(f"side {name} is rotated {o:+.2f}° (tolerance ±{tol.orientation_deg:g}°)")
+        elif st_o == INCONCLUSIVE:
+            reasons.append(f"side {name} orientation {o:+.3f} ± {uo:.3f}° is within its uncertainty of the "
+                           f"±{tol.orientation_deg:g}° limit")
         elif status == FAIL:
-            reasons.append(f"side {name} is out of tolerance (offset {off:+.1f} mm)")
+            bow = s_stats.straightness_mm if s_stats is not None else float("nan")
+            reasons.append(f"side {name} is out of tolerance: offset {off:+.1f} mm, straightness {bow:.1f} mm")
+        elif status == INCONCLUSIVE:
+            reasons.append(f"side {name}: offset {off:+.2f} ± {uoff:.2f} mm is within its uncertainty of a limit")
     D = [np.linalg.norm(design.outline.corners_mm[2] - design.outline.corners_mm[0]),
          np.linalg.norm(design.outline.corners_mm[3] - design.outline.corners_mm[1])]
     for k, (nm, key) in enumerate((("TL-BR", "diagonal_1"), ("TR-BL", "diagonal_2"))):
@@ -246,14 +255,15 @@ def build_report(design: Design, camera: Camera, det: Detection, tol: Tolerances
             if e[k]["status"] == FAIL:
                 reasons.append(f"opening {op.id} {k.replace('_', ' ')} deviation {e[k]['deviation_mm']:+.1f} mm "
                                f"is outside ±{t:g} mm")
+            elif e[k]["status"] == INCONCLUSIVE:
+                reasons.append(f"opening {op.id} {k.replace('_', ' ')} deviation {e[k]['deviation_mm']:+.2f} mm is "
+                               f"within its uncertainty of the ±{t:g} mm limit")
         for w in m.warnings:
             reasons.append(w)
             statuses.append(INCONCLUSIVE)
         statuses.append(e["status"])
         rep["openings"].append(e)
     verdict = combine(statuses)
-    if verdict == INCONCLUSIVE and not any("not seen" in r or "not measured" in r for r in reasons):
-        reasons.append("a value lies within its uncertainty of a tolerance limit: cannot decide pass or fail")
     rep["verdict"] = verdict
     rep["reasons"] = reasons
     return InspectionResult(verdict, tuple(reasons), rep, det, design, camera)
