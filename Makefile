@@ -24,12 +24,15 @@ test: $(STAMP)
 bench: $(STAMP)
 	$(BIN)/python -m formcheck.bench --out docs/benchmarks.md \
 	  $(if $(wildcard validate-output/ideal/results.json),--validation "ideal (2401)=validate-output/ideal/results.json") \
-	  $(if $(wildcard validate-output/realistic/results.json),--validation "realistic=validate-output/realistic/results.json")
+	  $(if $(wildcard validate-output/realistic/results.json),--validation "realistic=validate-output/realistic/results.json") \
+	  $(if $(wildcard validate-output/ideal-3mm/results.json),--validation "ideal, 1296x972 camera (3 mm/px)=validate-output/ideal-3mm/results.json")
 
-# the paper's protocol: all 2401 ideal scenes, and 600 realistic ones (both detectors)
+# the paper's protocol: all 2401 ideal scenes, 600 realistic ones, and 400 ideal ones seen by a
+# camera of a quarter of the resolution (both detectors)
 validate: $(STAMP)
 	$(BIN)/formcheck validate --scene ideal --out validate-output/ideal --force
 	$(BIN)/formcheck validate --scene realistic --subset 600 --out validate-output/realistic --force
+	$(BIN)/formcheck validate --scene ideal --image-size 1296x972 --subset 400 --out validate-output/ideal-3mm --force
 
 clean:
 	rm -rf $(VENV) demo-output bench-output validate-output

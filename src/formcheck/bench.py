@@ -159,11 +159,14 @@ def render_md(sp: dict, su: dict, acc: dict, validations: dict) -> str:
         L += [f"### {scene} scenes: random subset of {a['cases']} cases ({a['elapsed_s']:.0f} s)", "", "```",
               table_text(a["summary"]), "```", ""]
     L += ["### Reading the numbers", "",
-          "- The Harris baseline lands close to the paper's Table 1 (about 1 mm on width and height, a few "
-          "hundredths of a degree on orientation): like the paper's, its error comes from locating four corners "
-          "only, each to a fraction of a pixel (about 1.5 mm here), with `cornerSubPix` pulled toward the inside of "
-          "the blurred L-shaped corner of the profiles; width and height combine two such corners per side. The "
-          "remaining differences to the paper are its unknown image size and camera height.",
+          "- The Harris baseline's error comes from locating four corners only, each to a fraction of a pixel, "
+          "with `cornerSubPix` pulled toward the inside of the blurred L-shaped corner of the profiles; width and "
+          "height combine two corners per side. It scales with the ground sampling distance: at about 1.5 mm per "
+          "pixel it is a third to a half of the paper's Table 1, and with a camera of a quarter of the resolution "
+          "(about 3 mm per pixel) it lands on the paper's figures (about 1 mm), so the paper's images were "
+          "probably of that coarser kind (its image size and camera height are not given). Harris does not "
+          "measure the scenes where a corner moved beyond its 25 px search radius (large rotation with large "
+          "width change), as the paper's matching assumes.",
           "- The guided detector measures every side from hundreds of sub-pixel edge points along its whole length, "
           "at the height of the edge it measures, so its errors are one to two orders of magnitude smaller.",
           "- On the realistic scenes (rebar, magnets, plotter lines, shadows, stains, noise, JPEG) the Harris "

@@ -125,21 +125,21 @@ def summarize(rows: list[dict]) -> dict:
 def table_text(summary: dict) -> str:
     """Table 1 layout, each detector beside the paper."""
     lines = []
-    head = f"{'parameter':<10}{'source':<14}{'MAE':>10}{'max':>10}{'RMSE':>10}{'std':>10}{'within U':>10}"
+    head = f"{'parameter':<10}{'source':<22}{'MAE':>10}{'max':>10}{'RMSE':>10}{'std':>10}{'within U':>10}"
     lines.append(head)
     lines.append("-" * len(head))
     for key, unit in (("dw_mm", "mm"), ("dh_mm", "mm"), ("dol_deg", "deg"), ("dor_deg", "deg")):
         fmt = ".3f" if unit == "mm" else ".4f"
         p = PAPER_TABLE_1[key]
-        lines.append(f"{key:<10}{'paper':<14}" + "".join(f"{v:>10{fmt}}" for v in p))
+        lines.append(f"{key:<10}{'paper':<22}" + "".join(f"{v:>10{fmt}}" for v in p))
         for name, st in summary.items():
             s = st.get(key)
             label = f"{name} ({st['measured']}/{st['cases']})"
             if s is None:
-                lines.append(f"{'':<10}{label:<14}{'not measured':>40}")
+                lines.append(f"{'':<10}{label:<22}{'not measured':>40}")
             else:
                 cov = "" if s.get("within_U") is None else f"{100 * s['within_U']:>9.1f}%"
-                lines.append(f"{'':<10}{label:<14}" + "".join(f"{s[m]:>10{fmt}}" for m in ("mae", "max", "rmse", "std"))
+                lines.append(f"{'':<10}{label:<22}" + "".join(f"{s[m]:>10{fmt}}" for m in ("mae", "max", "rmse", "std"))
                              + cov)
     lines.append("")
     for name, st in summary.items():
