@@ -25,7 +25,7 @@ bench: $(STAMP)
 	$(BIN)/python -m formcheck.bench --out docs/benchmarks.md \
 	  $(if $(wildcard validate-output/ideal/results.json),--validation "ideal (2401)=validate-output/ideal/results.json") \
 	  $(if $(wildcard validate-output/realistic/results.json),--validation "realistic=validate-output/realistic/results.json") \
-	  $(if $(wildcard validate-output/ideal-3mm/results.json),--validation "ideal, 1296x972 camera (3 mm/px)=validate-output/ideal-3mm/results.json")
+	  $(if $(wildcard validate-output/ideal-3mm/results.json),--validation "ideal at 3 mm per pixel (1296x972 camera)=validate-output/ideal-3mm/results.json")
 
 # the paper's protocol: all 2401 ideal scenes, 600 realistic ones, and 400 ideal ones seen by a
 # camera of a quarter of the resolution (both detectors)
