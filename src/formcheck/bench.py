@@ -61,9 +61,8 @@ def speed(kind: str, repeats: int) -> dict:
         max(3, repeats // 3))
     # stages
     st = {}
-    st["read + decode (grey)"] = _median_time(lambda: fio.read_image(img_path), repeats)
+    st["read + decode (grey) + hash"] = _median_time(lambda: fio.read_image_hashed(img_path), repeats)
     gray = fio.read_image(img_path)
-    st["hash inputs"] = _median_time(lambda: fio.sha256_file(img_path), repeats)
     st["read design + camera"] = _median_time(lambda: (fio.read_design(tmp / "design.json"),
                                                         fio.read_camera(tmp / "camera.yaml")), repeats)
     det_fn = get_detector("guided")

@@ -21,7 +21,7 @@ from .design import Design, design_from_dict
 from .errors import CameraError, DesignError, ImageError, InputError, OutputExistsError
 
 __all__ = [
-    "read_image", "read_camera", "write_camera", "camera_to_yaml_text", "read_design", "read_json",
+    "read_image", "read_image_hashed", "read_camera", "write_camera", "camera_to_yaml_text", "read_design", "read_json",
     "write_json", "write_image", "sha256_file", "check_output", "check_outputs_distinct", "write_text", "write_bytes",
 ]
 
@@ -51,15 +51,23 @@ def read_image(path, grayscale: bool = True) -> np.ndarray:
     -------
     ndarray, shape (H, W) uint8 when ``grayscale``, else (H, W, 3) BGR uint8.
     """
+    return read_image_hashed(path, grayscale)[0]
+
+
+def read_image_hashed(path, grayscale: bool = True) -> tuple[np.ndarray, str]:
+    """Read an image file once: the decoded image and the SHA-256 of the file's bytes."""
     p = _need_file(path, "image", ImageError)
-    data = np.fromfile(p, dtype=np.uint8)
-    if data.size == 0:
+    raw = p.read_bytes()
+    if not raw:
         raise ImageError(f"image file is empty: {p}")
     flag = cv2.IMREAD_GRAYSCALE if grayscale else cv2.IMREAD_COLOR
-    img = cv2.imdecode(data, flag)
+    try:
+        img = cv2.imdecode(np.frombuffer(raw, dtype=np.uint8), flag)
+    except cv2.error:
+        img = None
     if img is None or img.size == 0:
-        raise ImageError(f"cannot decode image (corrupt or unsupported format): {p}")
-    return img
+        raise ImageError(f"cannot decode image (corrupt, unsupported format, or too many pixels): {p}")
+    return img, hashlib.sha256(raw).hexdigest()
 
 
 def write_image(path, image: np.ndarray, force: bool = False, inputs=()) -> Path:

@@ -53,8 +53,8 @@ def load_inputs(image, design, camera, grayscale: bool = True):
 
     hashes = {}
     if isinstance(image, (str, Path)):
-        hashes["image"] = {"path": str(image), "sha256": fio.sha256_file(image) if Path(image).is_file() else None}
-        img = fio.read_image(image, grayscale=grayscale)
+        img, digest = fio.read_image_hashed(image, grayscale=grayscale)
+        hashes["image"] = {"path": str(image), "sha256": digest}
     elif isinstance(image, np.ndarray):
         img = image
         hashes["image"] = {"path": None, "sha256": _array_hash(image)}
