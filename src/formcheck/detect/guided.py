@@ -216,7 +216,7 @@ def _column_peaks(G: np.ndarray, thr: float, k: int = 6):
 
 
 def _coarse_side(gray, camera, band: _Band, z, gsd, p: GuidedParams, P: float | None = None):
-    """Coarse candidate line of one side for each polarity: ({+1: _Coarse|None, -1: ...}, reason).
+    """Coarse candidate line of one side for each polarity: {+1: _Coarse or None, -1: ...}.
 
     ``P``: the parallax of the face below the edge (:func:`_face_geometry`), None when hidden.
     """
@@ -230,7 +230,7 @@ def _coarse_side(gray, camera, band: _Band, z, gsd, p: GuidedParams, P: float | 
     px, py = _band_pixels(camera, band, z, u, v)
     B = _sample(gray, px, py)
     if np.all(np.isnan(B)):
-        return {1: None, -1: None}, "outside the image"
+        return {1: None, -1: None}  # the band lies outside the image
     nan = np.isnan(B)
     if nan.any():
         B = np.where(nan, np.nanmedian(B), B)
@@ -314,7 +314,7 @@ def _coarse_side(gray, camera, band: _Band, z, gsd, p: GuidedParams, P: float | 
             passing = [c for c in passing if not any(is_bottom_of(c, o) for o in passing if o is not c)]
         # the formwork edge is long and strongly contrasted: score support x step
         out[s] = max(passing, key=lambda c: c.support * c.step) if passing else None
-    return out, None
+    return out
 
 
 def _fine_side(gray, camera, band: _Band, z, gsd, coarse: _Coarse, s: int, p: GuidedParams):
@@ -534,7 +534,7 @@ def detect(gray: np.ndarray, camera: Camera, design: Design, **params) -> Detect
     bands_of = {c.id: _bands(c) for c in design.contours}
     for c in design.contours:
         faces[c.id] = [_face_geometry(camera, band, z) for band in bands_of[c.id]]
-        coarse[c.id] = [_coarse_side(gray, camera, band, z, gsd, p, face[0])[0]
+        coarse[c.id] = [_coarse_side(gray, camera, band, z, gsd, p, face[0])
                         for band, face in zip(bands_of[c.id], faces[c.id])]
 
     t_coarse = time.perf_counter()
