@@ -195,3 +195,119 @@ def test_coverage_function():
     assert cov["edges"] == {"left": True, "right": True, "top": True, "bottom": True}
     assert cov["corners"]["top_left"] and cov["corners"]["bottom_right"] and not cov["corners"]["top_right"]
     assert cov["cells_fraction"] == pytest.approx(3 / 12)
+
+
+# --------------------------------------------------- linear light and 16-bit boards
+def _corner_rms(camera, spec, rendered, detections):
+    errs = []
+    for (im, r, t), d in zip(rendered, detections):
+        assert d.ok, d.reason
+        p = camera.with_pose(r, t).project(spec.corners_mm()[d.ids])
+        errs.append(np.linalg.norm(d.points_px - p, axis=1))
+    return float(np.sqrt(np.mean(np.concatenate(errs) ** 2)))
+
+
+def test_board_corners_are_refined_in_linear_light():
+    """The rendered boards are sRGB-encoded. A saddle point hardly moves with the transfer curve
+    where the squares are large, but it does where the blur reaches across small, foreshortened
+    squares: a small board steeply tilted at the frame's edge."""
+    cam = Camera((640, 480), [[560.0, 0, 322.0], [0, 560.0, 238.0], [0, 0, 1]], [-0.1, 0.03, 0, 0, 0])
+    spec = BoardSpec("charuco", (8, 6), 30.0, 22.0, "DICT_4X4_50")
+    steep = calibration_images(cam, spec, 10, seed=2, blur_px=0.8, noise=1.0)[2:4]
+    right = _corner_rms(cam, spec, steep, [detect_board(im, spec) for im, _, _ in steep])
+    wrong = _corner_rms(cam, spec, steep, [detect_board(im, spec, transfer="linear") for im, _, _ in steep])
+    assert right < 0.06 and wrong > 3 * right  # measured: 0.045 px and 0.43 px
+
+
+def test_16_bit_linear_board(truth):
+    R, _ = cv2.Rodrigues(np.radians([12.0, -9.0, 4.0]))
+    rvec = cv2.Rodrigues(R)[0].ravel()
+    t = np.array([0.0, 0.0, 1500.0]) - R @ np.array([330.0, 240.0, 0.0])
+    im = render_board(truth, SPEC, rvec, t, blur_px=0.8, noise=0.0, transfer="linear").astype(np.float32)
+    im16 = np.clip(np.rint(im * 257 + np.random.default_rng(1).normal(0, 257, im.shape)), 0, 65535).astype(np.uint16)
+    d = detect_board(im16, SPEC)  # 16-bit data: linear by default
+    assert d.ok and len(d.ids) > 50
+    p = truth.with_pose(rvec, t).project(SPEC.corners_mm()[d.ids])
+    assert np.sqrt(np.mean(np.linalg.norm(d.points_px - p, axis=1) ** 2)) < 0.04
+
+
+def test_calibration_stores_the_transfer(truth):
+    from formcheck.transfer import Transfer
+
+    res = calibrate(_exact_detections(truth, _central_poses()), SPEC, transfer="srgb")
+    assert res.camera.transfer == Transfer("srgb") and res.to_dict()["transfer"] == {"kind": "srgb"}
+    assert calibrate(_exact_detections(truth, _central_poses()), SPEC).camera.transfer is None
+
+
+# --------------------------------------------------- degenerate sets of views
+def _jitter(dets, sigma=0.05, seed=0):
+    rng = np.random.default_rng(seed)
+    return [BoardDetection(d.name, d.image_size, d.ids, d.points_px + rng.normal(0, sigma, d.points_px.shape))
+            for d in dets]
+
+
+def _tilted(tilts_deg, z=1300.0, shifts=None):
+    out = []
+    for k, tl in enumerate(tilts_deg):
+        r = np.radians(np.asarray(tl, float))
+        R, _ = cv2.Rodrigues(r)
+        s = np.zeros(3) if shifts is None else np.asarray(shifts[k], float)
+        out.append((r, np.array([0.0, 0.0, z]) - R @ np.array([330.0, 240.0, 0.0]) + s))
+    return out
+
+
+def test_copies_of_one_view_are_refused(truth):
+    one = _central_poses(1)
+    dets = _jitter(_exact_detections(truth, one * 6, names=[f"copy{k}" for k in range(6)]))
+    with pytest.raises(CalibrationError, match="only 1 distinct board view among 6 usable images") as exc:
+        calibrate(dets, SPEC)
+    assert "add images with the board tilted" in str(exc.value) and "\n" not in str(exc.value)
+    two = _central_poses(2)
+    with pytest.raises(CalibrationError, match="only 2 distinct board views among 6"):
+        calibrate(_jitter(_exact_detections(truth, two * 3)), SPEC)
+    # --min-images raises the number of distinct views needed
+    with pytest.raises(CalibrationError, match="need at least 9"):
+        calibrate(_jitter(_exact_detections(truth, _central_poses(8))), SPEC, min_images=9)
+
+
+def test_parallel_boards_are_refused(truth):
+    poses = _tilted([(0, 0, 3 * k) for k in range(6)], shifts=[(x, y, 0) for x, y in
+                                                             [(-150, -100, ), (150, -100), (0, 0), (-150, 100),
+                                                              (150, 100), (0, 80)]])
+    with pytest.raises(CalibrationError, match="nearly the same orientation in every image"):
+        calibrate(_jitter(_exact_detections(truth, poses)), SPEC)
+
+
+def test_boards_in_a_small_part_of_the_frame_are_refused(truth):
+    poses = _tilted([(25, 0, 0), (0, 25, 0), (-25, 0, 0), (0, -25, 0), (15, 15, 0)], z=3600.0)
+    with pytest.raises(CalibrationError, match=r"the board corners span only 1\d% x 1\d% of the frame"):
+        calibrate(_jitter(_exact_detections(truth, poses)), SPEC)
+
+
+def test_undetermined_focal_length_is_refused(truth):
+    small = [(6, 0, 0), (0, 6, 0), (-6, 0, 0), (0, -6, 0)]
+    # slight tilts with noisy corners: fx is not determined (sigma 3 % of its value)
+    with pytest.raises(CalibrationError, match=r"fx is not determined by these views \(σ [\d.]+ px, [\d.]+% of its value"):
+        calibrate(_jitter(_exact_detections(truth, _tilted(small)), sigma=0.5), SPEC)
+    # the same views with good corners, or well tilted views with the same noise, are fine
+    assert calibrate(_jitter(_exact_detections(truth, _tilted(small)), sigma=0.05), SPEC).camera is not None
+    good = [(25, 0, 0), (0, 25, 0), (-25, 0, 0), (0, -25, 0)]
+    res = calibrate(_jitter(_exact_detections(truth, _tilted(good)), sigma=0.5), SPEC)
+    assert abs(res.camera.camera_matrix[0, 0] / K_TRUE[0, 0] - 1) < 0.02
+
+
+def test_repeated_views_are_counted_once_and_warned_about(truth):
+    poses = _central_poses(5)
+    res = calibrate(_jitter(_exact_detections(truth, poses + poses[:2])), SPEC)
+    assert any("2 of the 7 images repeat another image's board pose (only 5 distinct views)" in w for w in res.warnings)
+    assert res.to_dict()["distinct_views"] == 5
+
+
+def test_distinct_views():
+    from formcheck.calibration import distinct_views
+
+    r0, t0 = np.radians([20.0, 5.0, 0.0]), np.array([10.0, -20.0, 1000.0])
+    dR, _ = cv2.Rodrigues(np.radians([0.0, 2.0, 0.0]))
+    r_rot = cv2.Rodrigues(dR @ cv2.Rodrigues(r0)[0])[0].ravel()
+    poses = [(r0, t0), (r0 + 1e-4, t0 + 0.5), (r_rot, t0), (r0, t0 + [10.0, 0, 0]), (r0, t0)]
+    assert distinct_views(poses) == [0, 0, 2, 3, 0]

@@ -48,3 +48,18 @@ def test_design_file_errors(tmp_path):
     p.write_text(json.dumps([1, 2]))
     with pytest.raises(DesignError, match="JSON object"):
         fio.read_design(p)
+
+
+def test_profile_width_is_optional_strict_and_round_trips():
+    import pytest
+
+    from formcheck.design import design_from_dict
+    from formcheck.errors import DesignError
+
+    base = {"panel_id": "P", "outline": [[0, 0], [1000, 0], [1000, 500], [0, 500]], "thickness": 200}
+    assert design_from_dict(base).profile_width_mm is None
+    d = design_from_dict({**base, "profile_width_mm": 60})
+    assert d.profile_width_mm == 60.0 and design_from_dict(d.to_dict()).profile_width_mm == 60.0
+    for bad in ("60", True, 0, 1e6):
+        with pytest.raises(DesignError, match="profile_width_mm"):
+            design_from_dict({**base, "profile_width_mm": bad})

@@ -72,7 +72,7 @@ def test_api_rejects_non_8bit_arrays(design, camera, ideal_scene):
 
     from formcheck.errors import ImageError
 
-    with pytest.raises(ImageError, match="uint8"):
-        formcheck.inspect(ideal_scene.image.astype(np.uint16) * 257, design, camera)
+    with pytest.raises(ImageError, match="uint"):
+        formcheck.inspect(ideal_scene.image.astype(np.float32), design, camera)
     with pytest.raises(ImageError, match="shape"):
         formcheck.inspect(np.zeros((10, 10, 2), np.uint8), design, camera)

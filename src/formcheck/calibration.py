@@ -6,6 +6,12 @@ a :class:`CalibrationResult` (an unposed :class:`~formcheck.camera.Camera` with 
 standard deviations, RMS and per-image reprojection errors, how much of the frame the corners
 covered, rejected images and why). Reading images and printing are the CLI's business.
 
+Board corners are found by OpenCV's detectors on the 8-bit image and refined in linear light
+(the image mapped through the camera's transfer curve, :mod:`formcheck.transfer`).
+:func:`calibrate` refuses degenerate sets of views (too few distinct board poses, too little tilt,
+too small a part of the frame, parameters the views do not determine) with a
+:class:`CalibrationError` that says which views to add.
+
 Board frame: origin at the board's top-left outer corner, x to the right along the first
 row of squares, y down, z = 0 on the board, millimetres. ``--charuco 11x8`` and
 ``--chessboard 11x8`` both count *squares* (columns x rows); a chessboard of 11x8 squares has
@@ -23,7 +29,7 @@ from .errors import CalibrationError
 
 __all__ = [
     "BoardSpec", "BoardDetection", "CalibrationResult", "ImageResidual", "detect_board", "calibrate",
-    "board_texture", "coverage", "parse_size", "undistortion_difference_px",
+    "board_texture", "coverage", "parse_size", "undistortion_difference_px", "distinct_views",
 ]
 
 
@@ -215,6 +221,8 @@ def _square_px(ids: np.ndarray, pts: np.ndarray, spec: BoardSpec) -> float:
 def _refine_saddles(g: np.ndarray, ids: np.ndarray, pts: np.ndarray, spec: BoardSpec) -> np.ndarray:
     """Re-refine board corners with ``cv2.cornerSubPix`` on a 2x (bicubic) upsampled image.
 
+    ``g`` is the image in linear light (float32, 0..255 scale) or uint8.
+
     The window is sized from the corners' spacing so that it stays clear of the markers' edges
     (which would pull the saddle point). Upsampling first removes most of cornerSubPix's
     discretisation error on sharp images (on synthetic boards: 0.026 -> 0.008 px RMS).
@@ -240,17 +248,23 @@ def _refine_saddles(g: np.ndarray, ids: np.ndarray, pts: np.ndarray, spec: Board
     return out
 
 
-def detect_board(gray: np.ndarray, spec: BoardSpec, *, name: str = "image", min_corners: int = 8) -> BoardDetection:
+def detect_board(gray: np.ndarray, spec: BoardSpec, *, name: str = "image", min_corners: int = 8,
+                 transfer=None) -> BoardDetection:
     """Find the board's inner corners in a greyscale image.
 
     Parameters
     ----------
-    gray : ndarray, shape (H, W) uint8
+    gray : ndarray, shape (H, W) uint8 or uint16
+        OpenCV's detectors run on 8 bits (16-bit data is scaled); the corners are refined on
+        the original values mapped to linear light.
     spec : BoardSpec
     name : str
         For messages.
     min_corners : int
         Fewer corners than this (or all on one line) makes the detection unusable.
+    transfer : Transfer, str or float, optional
+        The camera's transfer curve (:func:`formcheck.transfer.transfer_from_value`); ``None``:
+        sRGB for 8-bit images, linear for 16-bit ones.
 
     Returns
     -------
@@ -259,10 +273,19 @@ def detect_board(gray: np.ndarray, spec: BoardSpec, *, name: str = "image", min_
     """
     import cv2
 
+    from .transfer import linearize, resolve, transfer_from_value
+
     g = np.asarray(gray)
     if g.ndim == 3:
         g = cv2.cvtColor(g, cv2.COLOR_BGR2GRAY)
-    if g.dtype != np.uint8:
+    tf = resolve(None if transfer is None else transfer_from_value(transfer), g.dtype)
+    if g.dtype in (np.uint8, np.uint16):
+        lin = np.ascontiguousarray(linearize(g, tf))
+    else:  # float: encoded values on the 0..255 scale
+        lin = np.ascontiguousarray(linearize(np.clip(np.asarray(g, np.float32), 0, 255), tf))
+    if g.dtype == np.uint16:
+        g = cv2.convertScaleAbs(g, alpha=1.0 / 257.0)
+    elif g.dtype != np.uint8:
         g = np.clip(np.rint(g), 0, 255).astype(np.uint8)
     size = (int(g.shape[1]), int(g.shape[0]))
     empty = (np.zeros(0, int), np.zeros((0, 2)))
@@ -280,7 +303,7 @@ def detect_board(gray: np.ndarray, spec: BoardSpec, *, name: str = "image", min_
                 f"{n_markers} markers but no board corners found (check --charuco, --square-mm, --marker-mm)"
             return BoardDetection(name, size, *empty, reason=why, n_markers=n_markers)
         ids = np.asarray(ch_ids, int).ravel()
-        pts = _refine_saddles(g, ids, as_points2(ch_corners), spec)
+        pts = _refine_saddles(lin, ids, as_points2(ch_corners), spec)
     else:
         pattern = spec.inner_corners
         ok, corners = cv2.findChessboardCornersSB(g, pattern, flags=cv2.CALIB_CB_ACCURACY | cv2.CALIB_CB_NORMALIZE_IMAGE)
@@ -300,7 +323,7 @@ def detect_board(gray: np.ndarray, spec: BoardSpec, *, name: str = "image", min_
         grid = pts.reshape(b, a, 2)
         if grid[0, -1, 0] < grid[0, 0, 0] and grid[-1, 0, 1] < grid[0, 0, 1]:
             grid = grid[::-1, ::-1]
-        pts = _refine_saddles(g, ids, grid.reshape(-1, 2), spec)
+        pts = _refine_saddles(lin, ids, grid.reshape(-1, 2), spec)
     if len(ids) < min_corners:
         return BoardDetection(name, size, ids, pts, reason=f"only {len(ids)} board corners found (need {min_corners})",
                               n_markers=n_markers)
@@ -376,6 +399,8 @@ class CalibrationResult:
             "rejected": [{"image": n, "reason": r} for n, r in self.rejected],
             "coverage": self.coverage,
             "warnings": list(self.warnings),
+            "distinct_views": self.flags.get("distinct_views"),
+            "transfer": None if c.transfer is None else c.transfer.to_dict(),
         }
 
 
@@ -432,8 +457,126 @@ def _flags_for(n_dist: int) -> tuple[int, int]:
     raise CalibrationError(f"distortion model must have 4, 5 or 8 coefficients, got {n_dist}")
 
 
+#: Views whose board poses differ by less than this angle (degrees) and this fraction of the
+#: board's distance count as one view.
+SAME_VIEW_DEG = 1.0
+SAME_VIEW_SHIFT = 0.005
+#: The board normals of the distinct views must spread over at least this angle (degrees).
+MIN_TILT_SPREAD_DEG = 10.0
+#: The corners of all views must span at least this fraction of the image width and of its height.
+MIN_SPAN_FRAC = 0.2
+#: Corner noise (px per coordinate) assumed, at least, when judging whether the views determine
+#: the parameters (otherwise the calibration's own RMS / sqrt(2)).
+DETERMINATION_SIGMA_PX = 0.1
+#: Largest standard deviation of fx, fy (fraction of the value) and of cx, cy (fraction of the
+#: image width / height) at that noise, and largest condition number of their normal matrix.
+MAX_REL_STD_F = 0.02
+MAX_REL_STD_C = 0.03
+MAX_CONDITION = 1e6
+
+_ADD_VIEWS = ("add images with the board tilted 20-45° in different directions (left, right, up, down) and "
+              "at the frame's edges and corners (15-30 in all)")
+
+
+def distinct_views(poses, *, max_angle_deg: float = SAME_VIEW_DEG,
+                   max_shift_frac: float = SAME_VIEW_SHIFT) -> list[int]:
+    """Group near-identical board poses: for each view, the index of the first view it repeats.
+
+    Two views are the same when their board orientations differ by less than ``max_angle_deg``
+    and their board positions by less than ``max_shift_frac`` of the board's distance (e.g. the
+    same image twice, or several shots of a board that did not move).
+
+    Parameters
+    ----------
+    poses : sequence of (rvec, tvec_mm)
+        ``T_cam_board`` of each view (from the calibration).
+    """
+    import cv2
+
+    Rs = [cv2.Rodrigues(np.asarray(r, float).reshape(3))[0] for r, _ in poses]
+    ts = [np.asarray(t, float).ravel() for _, t in poses]
+    label: list[int] = []
+    for i in range(len(Rs)):
+        same = i
+        for j in sorted(set(label)):
+            c = (np.trace(Rs[i] @ Rs[j].T) - 1.0) / 2.0
+            ang = float(np.degrees(np.arccos(np.clip(c, -1.0, 1.0))))
+            shift = float(np.linalg.norm(ts[i] - ts[j]))
+            if ang < max_angle_deg and shift < max_shift_frac * max(np.linalg.norm(ts[j]), 1e-9):
+                same = j
+                break
+        label.append(same)
+    return label
+
+
+def _intrinsics_information(ds, poses, spec: BoardSpec, K, D, fix_aspect: bool) -> np.ndarray:
+    """Information (normal) matrix of (fx, fy, cx, cy) -- (f, cx, cy) with ``fix_aspect`` -- at
+    unit corner noise, the board poses and the distortion coefficients marginalised out."""
+    import cv2
+
+    n_d = len(D)
+    n_lin = 3 if fix_aspect else 4
+    A = np.zeros((n_lin + n_d, n_lin + n_d))
+    for d, (r, t) in zip(ds, poses):
+        _, J = cv2.projectPoints(spec.corners_mm()[d.ids], np.asarray(r, float), np.asarray(t, float), K, D)
+        J = np.asarray(J, float)
+        Jp = J[:, :6]
+        Jf = J[:, 6:10]
+        if fix_aspect:
+            Jf = np.column_stack([Jf[:, 0] * K[0, 0] / K[1, 1] + Jf[:, 1], Jf[:, 2], Jf[:, 3]])
+        Ji = np.column_stack([Jf, J[:, 10:10 + n_d]])
+        B = Ji.T @ Jp
+        A += Ji.T @ Ji - B @ np.linalg.pinv(Jp.T @ Jp) @ B.T
+    a, b, c = A[:n_lin, :n_lin], A[:n_lin, n_lin:], A[n_lin:, n_lin:]
+    return a - b @ np.linalg.pinv(c) @ b.T
+
+
+def _degeneracy(used, labels, poses, spec: BoardSpec, image_size, K, D, rms: float, fix_aspect: bool) -> str | None:
+    """Why the views do not determine the camera (a one-line message saying what to add), or None."""
+    W, H = image_size
+    reps = sorted(set(labels))
+    ds = [used[i] for i in reps]
+    ps = [poses[i] for i in reps]
+    import cv2
+
+    normals = np.array([cv2.Rodrigues(np.asarray(r, float))[0][:, 2] for r, _ in ps])
+    spread = float(np.degrees(np.arccos(np.clip(normals @ normals.T, -1.0, 1.0))).max())
+    if spread < MIN_TILT_SPREAD_DEG:
+        return (f"degenerate calibration: the board has nearly the same orientation in every image (board "
+                f"normals within {spread:.1f}° of each other), so the focal length cannot be told from the "
+                f"distance; add images with the board tilted 20-45° in different directions (left, right, up, "
+                f"down)")
+    pts = np.concatenate([d.points_px for d in used])
+    span_u, span_v = np.ptp(pts[:, 0]) / W, np.ptp(pts[:, 1]) / H
+    if min(span_u, span_v) < MIN_SPAN_FRAC:
+        return (f"degenerate calibration: the board corners span only {100 * span_u:.0f}% x {100 * span_v:.0f}% of "
+                f"the frame (need {100 * MIN_SPAN_FRAC:.0f}% each way); add images with the board nearer, and at "
+                "the frame's edges and corners")
+    info = _intrinsics_information(ds, ps, spec, K, D, fix_aspect)
+    sigma = max(float(rms) / np.sqrt(2.0), DETERMINATION_SIGMA_PX)  # per coordinate (rms is per corner)
+    try:
+        cov = np.linalg.inv(info) * sigma**2
+        dg = np.diag(info)
+        cond = float(np.linalg.cond(info / np.sqrt(np.outer(dg, dg)))) if np.all(dg > 0) else float("inf")
+    except np.linalg.LinAlgError:
+        cov, cond = None, float("inf")
+    if cov is None or not np.isfinite(cond) or cond > MAX_CONDITION or np.any(np.diag(cov) < 0):
+        return (f"degenerate calibration: these views do not separate the focal length, principal point and "
+                f"distortion (condition number {cond:.1e}); {_ADD_VIEWS}")
+    std = np.sqrt(np.diag(cov))
+    names = ["f", "cx", "cy"] if fix_aspect else ["fx", "fy", "cx", "cy"]
+    ref = {"f": K[1, 1], "fx": K[0, 0], "fy": K[1, 1], "cx": W, "cy": H}
+    lim = {"f": MAX_REL_STD_F, "fx": MAX_REL_STD_F, "fy": MAX_REL_STD_F, "cx": MAX_REL_STD_C, "cy": MAX_REL_STD_C}
+    for name, sd in zip(names, std):
+        if sd > lim[name] * ref[name]:
+            what = "its value" if name.startswith("f") else ("the image width" if name == "cx" else "the image height")
+            return (f"degenerate calibration: {name} is not determined by these views (σ {sd:.3g} px, "
+                    f"{100 * sd / ref[name]:.1f}% of {what}, at {sigma:.2g} px corner noise); {_ADD_VIEWS}")
+    return None
+
+
 def calibrate(detections, spec: BoardSpec, *, n_dist: int = 5, min_images: int = 3,
-              max_image_rms_px: float | None = None, fix_aspect: bool = False) -> CalibrationResult:
+              max_image_rms_px: float | None = None, fix_aspect: bool = False, transfer=None) -> CalibrationResult:
     """Calibrate intrinsics and distortion from board detections.
 
     Parameters
@@ -450,6 +593,9 @@ def calibrate(detections, spec: BoardSpec, *, n_dist: int = 5, min_images: int =
         rejected as outliers and the calibration is repeated once without them.
     fix_aspect : bool
         Keep ``fx / fy`` fixed at 1.
+    transfer : Transfer, str or float, optional
+        The camera's transfer curve, stored in the returned camera (``None``: none stored, the
+        default by bit depth applies).
 
     Returns
     -------
@@ -458,7 +604,13 @@ def calibrate(detections, spec: BoardSpec, *, n_dist: int = 5, min_images: int =
     Raises
     ------
     CalibrationError
-        Images of different sizes, no board in any image, too few usable images, or OpenCV failing.
+        Images of different sizes, no board in any image, too few usable images, OpenCV failing,
+        or a degenerate set of views: fewer than ``max(3, min_images)`` distinct board poses
+        (:func:`distinct_views`), board orientations within ``MIN_TILT_SPREAD_DEG`` of each other,
+        corners spanning less than ``MIN_SPAN_FRAC`` of the frame's width or height, or fx, fy,
+        cx, cy not determined by the distinct views (standard deviation at
+        ``max(RMS / sqrt(2), DETERMINATION_SIGMA_PX)`` corner noise above ``MAX_REL_STD_F`` of the value or
+        ``MAX_REL_STD_C`` of the image size, or a condition number above ``MAX_CONDITION``).
     """
     import cv2
 
@@ -520,8 +672,22 @@ def calibrate(detections, spec: BoardSpec, *, n_dist: int = 5, min_images: int =
     istd = std[:4 + n_keep].copy()
     if not np.all(np.isfinite(K)) or not np.all(np.isfinite(D)) or K[0, 0] <= 0:
         raise CalibrationError("calibration diverged (non-finite parameters): add images at varied tilts")
+    poses = [(np.asarray(r, float).ravel(), np.asarray(t, float).ravel()) for r, t in zip(rvecs, tvecs)]
+    labels = distinct_views(poses)
+    n_distinct = len(set(labels))
+    need_distinct = max(3, int(min_images))
+    if n_distinct < need_distinct:
+        raise CalibrationError(f"degenerate calibration: only {n_distinct} distinct board "
+                               f"view{'s' if n_distinct != 1 else ''} among {len(used)} usable images (near-identical "
+                               f"board poses count once; need at least {need_distinct}); {_ADD_VIEWS}")
+    why = _degeneracy(used, labels, poses, spec, image_size, K, D, rms, fix_aspect)
+    if why is not None:
+        raise CalibrationError(why)
     cov = coverage(np.concatenate([d.points_px for d in used]), image_size)
     warnings = []
+    if n_distinct < len(used):
+        warnings.append(f"{len(used) - n_distinct} of the {len(used)} images repeat another image's board pose "
+                        f"(only {n_distinct} distinct views): repeated views add no information")
     missing = [k for k, v in cov["edges"].items() if not v]
     if missing:
         warnings.append(f"no board corners within {int(cov['edge_frac'] * 100)}% of the image's "
@@ -538,10 +704,13 @@ def calibrate(detections, spec: BoardSpec, *, n_dist: int = 5, min_images: int =
     if rms > 1.0:
         warnings.append(f"RMS reprojection error {rms:.2f} px is high (expect < 0.5 px): check focus, motion blur, "
                         "and the board's flatness and dimensions")
-    cam = Camera(image_size, K, D, intrinsics_std=istd, extra={"rms_reprojection_px": rms})
+    from .transfer import transfer_from_value
+
+    cam = Camera(image_size, K, D, intrinsics_std=istd, extra={"rms_reprojection_px": rms},
+                 transfer=None if transfer is None else transfer_from_value(transfer))
     poses = tuple((np.asarray(r, float).ravel(), np.asarray(t, float).ravel()) for r, t in zip(rvecs, tvecs))
     return CalibrationResult(cam, rms, tuple(errs), tuple(rejected), cov, tuple(warnings), poses, spec,
-                             {"n_dist": n_dist, "fix_aspect": fix_aspect})
+                             {"n_dist": n_dist, "fix_aspect": fix_aspect, "distinct_views": n_distinct})
 
 
 def undistortion_difference_px(cam_a: Camera, cam_b: Camera, step_px: int = 16) -> float:

@@ -17,7 +17,9 @@ from dataclasses import dataclass, field, replace
 import cv2
 import numpy as np
 
-__all__ = ["Camera", "as_points2", "as_points3", "PARAM_NAMES_FIXED"]
+from .transfer import Transfer
+
+__all__ = ["Camera", "as_points2", "as_points3", "PARAM_NAMES_FIXED", "physical_problem", "MAX_TVEC_MM"]
 
 #: Names of the leading camera parameters, in the order of :meth:`Camera.params`;
 #: the distortion coefficients ``d0..dN-1`` follow, then rvec (3) and tvec (3, mm).
@@ -72,6 +74,9 @@ class Camera:
         Standard deviations of (fx, fy, cx, cy, d0..dN-1), as from calibration.
     pose_cov : ndarray, shape (6, 6), optional
         Covariance of (rvec [rad], tvec [mm]) as from registration.
+    transfer : Transfer, optional
+        The camera's transfer curve (:mod:`formcheck.transfer`); ``None``: sRGB for 8-bit
+        images, linear for 16-bit ones (:func:`formcheck.transfer.resolve`).
     """
 
     image_size: tuple[int, int]
@@ -82,6 +87,7 @@ class Camera:
     intrinsics_std: np.ndarray | None = None
     pose_cov: np.ndarray | None = None
     extra: dict = field(default_factory=dict)
+    transfer: Transfer | None = None
 
     def __post_init__(self):
         object.__setattr__(self, "image_size", (int(self.image_size[0]), int(self.image_size[1])))
@@ -244,3 +250,62 @@ class Camera:
         if self.pose_cov is not None:
             C[4 + n:, 4 + n:] = self.pose_cov
         return C
+
+
+#: Largest distance between the camera and the table frame's origin a camera file may give, mm.
+MAX_TVEC_MM = 100_000.0
+
+
+def physical_problem(camera: Camera) -> str | None:
+    """Why a camera cannot be a real camera looking down at the table, or ``None``.
+
+    Checked (``docs/formats.md``, "Physical ranges"): focal lengths from 0.1 to 100 times the
+    larger image side and an aspect ``fy / fx`` from 0.5 to 2; skew at most 0.1 fx; the principal
+    point inside the image widened by 10 % of its size on each side; finite distortion
+    coefficients; and for a posed camera ``|rvec|`` at most 2π, ``|tvec|`` at most
+    :data:`MAX_TVEC_MM`, the camera centre above the table (z < 0) and its optical axis pointing
+    toward the table (the table in front of the camera, its upper face toward it).
+    """
+    W, H = camera.image_size
+    K = camera.camera_matrix
+    fx, fy, s, cx, cy = K[0, 0], K[1, 1], K[0, 1], K[0, 2], K[1, 2]
+    side = max(W, H)
+    if not np.all(np.isfinite(K)) or K[1, 0] != 0 or K[2, 0] != 0 or K[2, 1] != 0 or K[2, 2] != 1:
+        return "camera_matrix must be finite, of the form [[fx, s, cx], [0, fy, cy], [0, 0, 1]]"
+    for name, f in (("fx", fx), ("fy", fy)):
+        if not 0.1 * side <= f <= 100.0 * side:
+            return (f"focal length {name} = {f:g} px is outside 0.1 to 100 times the image's larger side "
+                    f"({0.1 * side:g} to {100.0 * side:g} px for {W}x{H}): is the camera file for this image size?")
+    if not 0.5 <= fy / fx <= 2.0:
+        return f"focal lengths fx = {fx:g} and fy = {fy:g} px differ by more than a factor 2"
+    if abs(s) > 0.1 * fx:
+        return f"camera_matrix skew K[0][1] = {s:g} is larger than 0.1 fx"
+    if not (-0.1 * W <= cx <= 1.1 * W and -0.1 * H <= cy <= 1.1 * H):
+        return (f"principal point ({cx:g}, {cy:g}) px lies outside the {W}x{H} image (widened by 10 %): "
+                "is the camera file for this image size?")
+    if not np.all(np.isfinite(camera.dist_coeffs)):
+        return "distortion_coefficients has non-finite values"
+    if not camera.has_pose:
+        return None
+    r, t = camera.rvec, camera.tvec_mm
+    if not (np.all(np.isfinite(r)) and np.all(np.isfinite(t))):
+        return "rvec and tvec must be finite"
+    def norm(v):  # without overflow for huge values
+        m = float(np.max(np.abs(v)))
+        return m * float(np.linalg.norm(v / m)) if m > 0 else 0.0
+
+    if norm(r) > 2 * np.pi + 1e-6:
+        return f"|rvec| = {norm(r):g} rad is more than 2π: rvec is a rotation vector in radians"
+    if norm(t) > MAX_TVEC_MM:
+        return (f"|tvec| = {norm(t):.3g} mm is more than {MAX_TVEC_MM / 1000:g} m: tvec is in millimetres, "
+                "from the camera to the table frame's origin")
+    c = camera.centre_table_mm
+    if c[2] >= 0:
+        return (f"the pose puts the camera {c[2]:.0f} mm below the table surface (the camera centre -R(rvec)^T tvec "
+                "must have z < 0, above the table): check rvec/tvec")
+    axis_z = camera.R_cam_table[2, 2]  # table-frame z of the optical axis: > 0 looks down at the table
+    if axis_z <= 0:
+        tilt = float(np.degrees(np.arccos(np.clip(axis_z, -1.0, 1.0))))
+        return (f"the pose looks away from the table (optical axis {tilt:.0f}° from straight down: the table is "
+                "behind the camera); a camera looking straight down has rvec near [0, 0, θ], not [π, 0, 0]")
+    return None

@@ -12,7 +12,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, field_validator
 
 from .errors import DesignError
-from .schema import validate
+from .schema import LIMITS, number, validate
 
 __all__ = ["Design", "Contour", "design_from_dict", "SIDE_NAMES", "signed_area", "contour_sides"]
 
@@ -103,6 +103,7 @@ class Design:
     outline: Contour
     thickness_mm: float
     openings: tuple[Contour, ...] = ()
+    profile_width_mm: float | None = None
 
     @property
     def contours(self) -> tuple[Contour, ...]:
@@ -114,11 +115,18 @@ class Design:
             "outline": self.outline.corners_mm.tolist(),
             "thickness": self.thickness_mm,
             "openings": [{"id": o.id, "outline": o.corners_mm.tolist()} for o in self.openings],
+            **({} if self.profile_width_mm is None else {"profile_width_mm": self.profile_width_mm}),
         }
 
 
 # ----------------------------------------------------------------- schema
-Point = tuple[float, float]
+#: Largest |coordinate| in a design, mm (100 m: beyond any pallet).
+COORD_LIMIT_MM = 100_000.0
+#: Largest profile height (panel thickness), mm.
+THICKNESS_LIMIT_MM = 2000.0
+
+Coord = number(ge=-COORD_LIMIT_MM, le=COORD_LIMIT_MM, unit="mm")
+Point = tuple[Coord, Coord]
 
 
 def _check_quad(v: list[Point]) -> list[Point]:
@@ -145,8 +153,8 @@ def _check_quad(v: list[Point]) -> list[Point]:
 
 class _OpeningModel(BaseModel):
     model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
-    id: str = Field(min_length=1)
-    outline: list[Point]
+    id: str = Field(min_length=1, max_length=LIMITS["id_chars"])
+    outline: list[Point] = Field(max_length=64)
 
     @field_validator("outline")
     @classmethod
@@ -156,10 +164,12 @@ class _OpeningModel(BaseModel):
 
 class _DesignModel(BaseModel):
     model_config = ConfigDict(extra="allow", allow_inf_nan=False)
-    panel_id: str = Field(min_length=1)
-    outline: list[Point]
-    thickness: float = Field(gt=0, le=2000, description="profile height in mm")
-    openings: list[_OpeningModel] = Field(default_factory=list)
+    panel_id: str = Field(min_length=1, max_length=LIMITS["id_chars"])
+    outline: list[Point] = Field(max_length=64)
+    thickness: number(gt=0, le=THICKNESS_LIMIT_MM, unit="mm") = Field(description="profile height in mm")
+    openings: list[_OpeningModel] = Field(default_factory=list, max_length=LIMITS["openings"])
+    profile_width_mm: number(ge=10, le=500, unit="mm") | None = Field(
+        None, description="width of the profiles' top face; learned from the image when absent")
 
     @field_validator("outline")
     @classmethod
@@ -177,6 +187,9 @@ def design_from_dict(data) -> Design:
     """
     if not isinstance(data, dict):
         raise DesignError("design file: expected a JSON object with panel_id, outline, thickness, openings")
+    ops = data.get("openings")
+    if isinstance(ops, (list, tuple)) and len(ops) > LIMITS["openings"]:
+        raise DesignError(f"design file: openings: {len(ops)} openings, more than the limit of {LIMITS['openings']}")
     m = validate(_DesignModel, data, DesignError, "design file")
     outline = Contour("outline", np.array(m.outline, float))
     openings = []
@@ -189,7 +202,8 @@ def design_from_dict(data) -> Design:
         if not _inside(c, outline.corners_mm):
             raise DesignError(f"design file: openings[{i}].outline: opening {o.id!r} is not inside the panel outline")
         openings.append(Contour(o.id, c, is_opening=True))
-    return Design(m.panel_id, outline, float(m.thickness), tuple(openings))
+    return Design(m.panel_id, outline, float(m.thickness), tuple(openings),
+                  None if m.profile_width_mm is None else float(m.profile_width_mm))
 
 
 def _inside(points, poly) -> bool:

@@ -27,7 +27,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, field_validator
 
 from .errors import InputError, MarkersError
-from .schema import validate
+from .schema import json_type, number, validate
 
 __all__ = [
     "Markers", "markers_from_dict", "read_markers", "aruco_dictionary", "dictionary_names",
@@ -107,7 +107,11 @@ class Markers:
 
 
 # ----------------------------------------------------------------- schema
-Corner = Annotated[list[float], Field(min_length=3, max_length=3)]
+#: Largest |x|, |y| of a marker corner (mm) and largest |z| (a marker on a post or a wall).
+XY_LIMIT_MM, Z_LIMIT_MM = 100_000.0, 10_000.0
+#: The largest OpenCV dictionary has 1000 markers, and ids are unique.
+MAX_MARKERS = 1000
+Corner = Annotated[list[number(ge=-XY_LIMIT_MM, le=XY_LIMIT_MM, unit="mm")], Field(min_length=3, max_length=3)]
 
 
 class _MarkerModel(BaseModel):
@@ -121,6 +125,8 @@ class _MarkerModel(BaseModel):
         p = np.asarray(v, float)
         if not np.all(np.isfinite(p)):
             raise ValueError("corner coordinates must be finite numbers")
+        if np.any(np.abs(p[:, 2]) > Z_LIMIT_MM):
+            raise ValueError(f"z must be a number >= {-Z_LIMIT_MM:g} and <= {Z_LIMIT_MM:g} mm")
         e = np.roll(p, -1, axis=0) - p
         if np.any(np.linalg.norm(e, axis=1) < 1.0):
             raise ValueError("marker sides must be at least 1 mm long")
@@ -144,8 +150,8 @@ class _MarkerModel(BaseModel):
 class _MarkersModel(BaseModel):
     model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
     dictionary: str
-    markers: list[_MarkerModel] = Field(min_length=1)
-    description: str | None = None
+    markers: list[_MarkerModel] = Field(min_length=1, max_length=MAX_MARKERS)
+    description: str | None = Field(default=None, max_length=10_000)
 
     @field_validator("dictionary")
     @classmethod
@@ -161,6 +167,8 @@ def _explain(err: dict, loc: str) -> str | None:
         return f"a marker needs exactly 4 corners [[x, y, z] x 4], got {len(err.get('input', []))}"
     if err["type"] in ("too_short", "too_long") and "corners_mm[" in loc:
         return f"a corner needs 3 coordinates [x, y, z] in mm, got {len(err.get('input', []))}"
+    if err["type"] == "int_type" and loc.endswith(".id"):
+        return f"a marker id must be a whole number >= 0, got {json_type(err.get('input'))}"
     return None
 
 
@@ -174,6 +182,9 @@ def markers_from_dict(data) -> Markers:
     """
     if not isinstance(data, dict):
         raise MarkersError("markers file: expected a JSON object with 'dictionary' and 'markers'")
+    mk = data.get("markers")
+    if isinstance(mk, (list, tuple)) and len(mk) > MAX_MARKERS:
+        raise MarkersError(f"markers file: markers: {len(mk)} markers, more than the limit of {MAX_MARKERS}")
     m = validate(_MarkersModel, data, MarkersError, "markers file", _explain)
     n_dict = dictionary_size(m.dictionary)
     seen = set()
@@ -197,8 +208,9 @@ def read_markers(path) -> Markers:
         File missing, not JSON, or a field invalid (the message names it and the file).
     """
     from .io import read_json
+    from .schema import LIMITS
 
-    data = read_json(path, "markers file", MarkersError)
+    data = read_json(path, "markers file", MarkersError, LIMITS["markers_bytes"])
     try:
         return markers_from_dict(data)
     except MarkersError as exc:

@@ -57,13 +57,15 @@ def draw_overlay(image: np.ndarray, result: InspectionResult) -> np.ndarray:
 
     Parameters
     ----------
-    image : ndarray, shape (H, W) or (H, W, 3), uint8
+    image : ndarray, shape (H, W) or (H, W, 3), uint8 or uint16
     result : InspectionResult
 
     Returns
     -------
-    ndarray, shape (H, W, 3), uint8 BGR
+    ndarray, shape (H, W, 3), uint8 BGR (16-bit images are scaled to 8 bits)
     """
+    if image.dtype == np.uint16:
+        image = cv2.convertScaleAbs(image, alpha=1.0 / 257.0)
     img = cv2.cvtColor(image, cv2.COLOR_GRAY2BGR) if image.ndim == 2 else image.copy()
     H, W = img.shape[:2]
     s = max(W, H) / 1600.0

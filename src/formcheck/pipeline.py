@@ -22,19 +22,29 @@ from .tolerance import Tolerances, tolerances_from_dict
 __all__ = ["inspect", "load_inputs", "check_fit"]
 
 
-def check_fit(gray: np.ndarray, camera: Camera, design: Design) -> None:
-    """Raise if the camera file does not fit the image or cannot see the design."""
-    H, W = gray.shape[:2]
+def check_size(W: int, H: int, camera: Camera) -> None:
+    """Raise if an image of W x H pixels is not of the size the camera file is for."""
     cw, ch = camera.image_size
     if (W, H) != (cw, ch):
         if (H, W) == (cw, ch):
             raise CameraError(f"the camera file is for {cw}x{ch} images but the image is {W}x{H}: "
                               "the image is rotated by 90°")
         raise CameraError(f"the camera file is for {cw}x{ch} images but the image is {W}x{H}")
+
+
+def check_fit(gray: np.ndarray, camera: Camera, design: Design) -> None:
+    """Raise if the camera file does not fit the image or cannot see the design."""
+    H, W = gray.shape[:2]
+    check_size(W, H, camera)
     if not camera.has_pose:
         raise CameraError("camera file has no pose (rvec, tvec): register the camera to the table first "
                           "(formcheck register) or pass --markers")
+    from .camera import physical_problem
     from .project import edge_height_mm, to_3d
+
+    why = physical_problem(camera)
+    if why is not None:
+        raise CameraError(f"camera: {why}")
 
     c = camera.centre_table_mm
     if c[2] >= edge_height_mm(design):
@@ -51,23 +61,12 @@ def load_inputs(image, design, camera, grayscale: bool = True):
     """Resolve paths or objects into (gray image, Design, Camera, input hashes)."""
     from . import io as fio
 
-    hashes = {}
-    if isinstance(image, (str, Path)):
-        img, digest = fio.read_image_hashed(image, grayscale=grayscale)
-        hashes["image"] = {"path": str(image), "sha256": digest}
-    elif isinstance(image, np.ndarray):
-        img = image
-        hashes["image"] = {"path": None, "sha256": _array_hash(image)}
-    else:
+    hashes = {"image": None}  # first in the report; the image is read last, when its size can be checked
+    if not isinstance(image, (str, Path, np.ndarray)):
         raise ImageError(f"image must be a path or a numpy array, got {type(image).__name__}")
-    if img.size == 0 or img.ndim not in (2, 3):
-        raise ImageError("image is empty or has an unsupported shape")
-    from .preprocess import to_gray
-
-    gray = to_gray(img)
     if isinstance(design, (str, Path)):
-        hashes["design"] = {"path": str(design), "sha256": fio.sha256_file(design) if Path(design).is_file() else None}
-        des = fio.read_design(design)
+        des = fio.read_design(design)  # read (size-limited) before hashing: a huge file is refused unread
+        hashes["design"] = {"path": str(design), "sha256": fio.sha256_file(design)}
     elif isinstance(design, dict):
         des = design_from_dict(design)
         hashes["design"] = {"path": None, "sha256": _json_hash(design)}
@@ -77,8 +76,8 @@ def load_inputs(image, design, camera, grayscale: bool = True):
     else:
         raise InputError(f"design must be a path, a dict or a Design, got {type(design).__name__}")
     if isinstance(camera, (str, Path)):
-        hashes["camera"] = {"path": str(camera), "sha256": fio.sha256_file(camera) if Path(camera).is_file() else None}
         cam = fio.read_camera(camera)
+        hashes["camera"] = {"path": str(camera), "sha256": fio.sha256_file(camera)}
     elif isinstance(camera, Camera):
         cam = camera
         hashes["camera"] = {"path": None, "sha256": _json_hash({"K": cam.camera_matrix.tolist(),
@@ -87,6 +86,23 @@ def load_inputs(image, design, camera, grayscale: bool = True):
                                                                 "t": None if cam.tvec_mm is None else cam.tvec_mm.tolist()})}
     else:
         raise InputError(f"camera must be a path or a Camera, got {type(camera).__name__}")
+    if isinstance(image, (str, Path)):
+        info = {}
+        # the header's size is checked against the camera file before any pixel is decoded
+        img, digest = fio.read_image_hashed(image, grayscale=grayscale, check_size=lambda W, H: check_size(W, H, cam),
+                                            info=info)
+        hashes["image"] = {"path": str(image), "sha256": digest,
+                           **{k: info[k] for k in ("exif_orientation", "exif_orientation_ignored") if k in info}}
+    else:
+        img = image
+        if img.dtype not in (np.uint8, np.uint16):
+            raise ImageError(f"an image array must be uint8 or uint16, got {img.dtype}")
+        hashes["image"] = {"path": None, "sha256": _array_hash(image)}
+    if img.size == 0 or img.ndim not in (2, 3) or (img.ndim == 3 and img.shape[2] not in (1, 3, 4)):
+        raise ImageError("image is empty or has an unsupported shape")
+    from .preprocess import to_gray
+
+    gray = to_gray(img)
     return gray, des, cam, hashes
 
 
@@ -134,12 +150,28 @@ def inspect(image, design, camera, *, detector: str = "guided", tolerances: Tole
     -------
     InspectionResult
     """
-    from .detect import get_detector
+    from .detect import check_detector_params, get_detector
 
-    gray, des, cam, hashes = load_inputs(image, design, camera)
-    hashes.update(extra_hashes or {})
+    # what can be checked without reading a file is checked first: nothing runs on a bad option
+    if not isinstance(detector, str):
+        raise InputError(f"detector must be a name (guided or harris), got {type(detector).__name__}")
+    detect = get_detector(detector)
+    detector_params = check_detector_params(detector, detector_params)
     if isinstance(tolerances, dict):
         tolerances = tolerances_from_dict(tolerances)
+    elif isinstance(tolerances, Tolerances):
+        tolerances = tolerances_from_dict(tolerances.to_dict())  # the same ranges as a tolerance file
+    elif tolerances is not None:
+        raise InputError(f"tolerances must be a Tolerances or a dict, got {type(tolerances).__name__}")
+    if markers is not None:
+        from .markers import Markers, markers_from_dict
+
+        if isinstance(markers, dict):
+            markers = markers_from_dict(markers)
+        elif not isinstance(markers, (str, Path, Markers)):
+            raise InputError(f"markers must be a path, a dict or a Markers, got {type(markers).__name__}")
+    gray, des, cam, hashes = load_inputs(image, design, camera)
+    hashes.update(extra_hashes or {})
     tol = tolerances or Tolerances()
     registration = {"pose_source": "camera file"}
     unmeasurable = None
@@ -148,9 +180,8 @@ def inspect(image, design, camera, *, detector: str = "guided", tolerances: Tole
     if cam.has_pose or unmeasurable is None:
         check_fit(gray, cam, des)  # without a pose (and no markers) this raises
     sub = gray[::16, ::16]
-    if int(sub.max()) - int(sub.min()) < 3 and unmeasurable is None:
+    if int(sub.max()) - int(sub.min()) < (3 * 257 if gray.dtype == np.uint16 else 3) and unmeasurable is None:
         unmeasurable = "the image is blank (no contrast at all)"
-    detect = get_detector(detector)
     import cv2
     import platform
 
@@ -163,21 +194,24 @@ def inspect(image, design, camera, *, detector: str = "guided", tolerances: Tole
         "python": platform.python_version(),
         "opencv": cv2.__version__,
         "numpy": np.__version__,
+        "transfer": _transfer_record(cam, gray),
     }
     from .detect import Detection
 
-    from .detect import detector_param_names
-
-    known = detector_param_names(detector)
-    unknown = sorted(set(detector_params or {}) - set(known))
-    if unknown:
-        raise InputError(f"bad detector parameter for {detector}: {', '.join(unknown)} "
-                         f"(known: {', '.join(known)})")
     if unmeasurable is not None:
         det = Detection(detector, {}, reason=unmeasurable)
     else:
         det = detect(gray, cam, des, **(detector_params or {}))
     return build_report(des, cam, det, tol, prov, registration)
+
+
+def _transfer_record(cam, gray) -> dict:
+    """The transfer curve used to linearise the image, for the provenance."""
+    from .transfer import resolve
+
+    rec = resolve(cam.transfer, gray.dtype).to_dict()
+    rec["source"] = "camera file" if cam.transfer is not None else f"default for {gray.dtype.itemsize * 8}-bit images"
+    return rec
 
 
 def _register(gray, cam, markers, camera_moves, hashes):

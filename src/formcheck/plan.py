@@ -79,7 +79,23 @@ class PlanInput:
     registration_std_mm: float = 0.2
     tolerance_mm: float | None = None
 
+    #: field -> (lowest, highest) accepted: physical ranges (beyond them the model means nothing)
+    RANGES = {"resolution_px": (1, 100_000), "pixel_um": (0, 100), "focal_mm": (0, 2000), "height_mm": (0, 100_000),
+              "panel_mm": (0, 100_000), "profile_height_mm": (0, 2000), "pallet_mm": (0, 100_000),
+              "profile_width_mm": (0, 1000), "margin_mm": (0, 10_000), "edge_sigma_px": (0, 100),
+              "point_spacing_px": (0, 10_000), "points_per_side": (2, 10_000_000), "scale_rel_std": (0, 1),
+              "thickness_std_mm": (0, 1000), "registration_std_mm": (0, 10_000), "tolerance_mm": (0, 1000)}
+
     def __post_init__(self):
+        import math
+
+        for name, (lo, hi) in self.RANGES.items():
+            v = getattr(self, name)
+            for x in (v if isinstance(v, (tuple, list)) else (v,)):
+                if x is None:
+                    continue
+                if isinstance(x, bool) or not isinstance(x, (int, float)) or not math.isfinite(x) or not lo <= x <= hi:
+                    raise ValueError(f"{name} must be a finite number from {lo:g} to {hi:g}, got {x!r}")
         W, H = self.resolution_px
         checks = [(W > 0 and H > 0, "resolution must be positive"),
                   (min(self.pixel_um) > 0, "pixel pitch must be positive"),

@@ -15,18 +15,22 @@ __all__ = ["to_gray", "undistort", "roi_around", "equalize"]
 
 
 def to_gray(image: np.ndarray) -> np.ndarray:
-    """Grey uint8 image, shape (H, W), from a grey, BGR or BGRA uint8 array.
+    """Grey image, shape (H, W), from a grey, BGR or BGRA array of uint8 or uint16.
+
+    The dtype is kept (16-bit data stays 16-bit); colour is converted to luma Y' (the weighted
+    sum of the *encoded* B, G, R values), which the camera's transfer curve then linearises
+    (``docs/conventions.md``, "Linear light").
 
     Raises
     ------
     ImageError
-        For any other type or shape: formcheck does not guess how to scale 16-bit or float data.
+        For any other type or shape: formcheck does not guess how to scale float data.
     """
     from .errors import ImageError
 
-    if image.dtype != np.uint8:
-        raise ImageError(f"image array must be uint8 (8-bit grey or BGR), got {image.dtype}: convert it first, "
-                         "e.g. (img16 >> 8).astype(np.uint8) or np.clip(f * 255, 0, 255).astype(np.uint8)")
+    if image.dtype not in (np.uint8, np.uint16):
+        raise ImageError(f"image array must be uint8 or uint16 (8- or 16-bit grey or BGR), got {image.dtype}: "
+                         "convert it first, e.g. np.clip(f * 255, 0, 255).astype(np.uint8)")
     if image.ndim == 2:
         return image
     if image.ndim == 3 and image.shape[2] in (3, 4):

@@ -136,7 +136,9 @@ def detect_markers(gray: np.ndarray, dictionary: str, *, refine: str = "lines",
 
     Parameters
     ----------
-    gray : ndarray, shape (H, W) uint8
+    gray : ndarray, shape (H, W) uint8 or uint16
+        The detector runs on 8 bits (16-bit data is scaled); the ``"lines"`` refinement uses the
+        original values, linearised with the camera's transfer curve.
     dictionary : str
         OpenCV dictionary name.
     refine : {"lines", "subpix", "contour", "none"}
@@ -156,7 +158,10 @@ def detect_markers(gray: np.ndarray, dictionary: str, *, refine: str = "lines",
     g = np.asarray(gray)
     if g.ndim == 3:
         g = cv2.cvtColor(g, cv2.COLOR_BGR2GRAY)
-    if g.dtype != np.uint8:
+    orig = g  # refined at its own depth, in linear light
+    if g.dtype == np.uint16:
+        g = cv2.convertScaleAbs(g, alpha=1.0 / 257.0)
+    elif g.dtype != np.uint8:
         g = np.clip(np.rint(g), 0, 255).astype(np.uint8)
     params = cv2.aruco.DetectorParameters()
     params.cornerRefinementMethod = {"subpix": cv2.aruco.CORNER_REFINE_SUBPIX,
@@ -182,7 +187,7 @@ def detect_markers(gray: np.ndarray, dictionary: str, *, refine: str = "lines",
     if refine == "lines" and camera is not None:
         cells = int(aruco_dictionary(dictionary).markerSize) + 2
         for i in list(out):
-            r = refine_marker_corners(g, camera, out[i], cells=cells)
+            r = refine_marker_corners(orig, camera, out[i], cells=cells)
             if r is not None and np.all(np.isfinite(r)) and np.max(np.linalg.norm(r - out[i], axis=1)) < 3.0:
                 out[i] = r
     return out
@@ -194,17 +199,20 @@ def refine_marker_corners(gray: np.ndarray, camera: Camera, corners_px: np.ndarr
 
     Along each side (its middle 76 %) the black border's edge is located to sub-pixel accuracy
     on many profiles across it, as the crossing of the half level between the black border and
-    the white surround (unbiased for a symmetric blur). The edge points are undistorted with the
-    camera, where the marker's sides are straight lines; a total-least-squares line is fitted to
-    each side and adjacent lines are intersected, and the intersections are distorted back into
-    pixels. Unlike ``cornerSubPix`` (biased at the L-shaped corner of a blurred square by a
+    the white surround, in linear light (the grey values mapped through the camera's transfer
+    curve, :mod:`formcheck.transfer`: the blur acts on light, so only there is the half level of
+    a symmetric blur unbiased; on sRGB-encoded values it shifts the edge by about half a pixel).
+    The edge points are undistorted with the camera, where the marker's sides are straight
+    lines; a total-least-squares line is fitted to each side and adjacent lines are intersected,
+    and the intersections are distorted back into pixels. Unlike ``cornerSubPix`` (biased at the L-shaped corner of a blurred square by a
     good fraction of a pixel) this is unbiased.
 
     Parameters
     ----------
-    gray : ndarray, shape (H, W) uint8
+    gray : ndarray, shape (H, W) uint8 or uint16 (float: encoded values on the 0..255 scale)
     camera : Camera
-        For its intrinsics and distortion.
+        For its intrinsics, distortion and transfer curve (``None``: sRGB for 8-bit data,
+        linear for 16-bit, :func:`formcheck.transfer.resolve`).
     corners_px : ndarray, shape (4, 2)
         Detected corners, OpenCV order.
     cells : int
@@ -217,7 +225,15 @@ def refine_marker_corners(gray: np.ndarray, camera: Camera, corners_px: np.ndarr
     """
     import cv2
 
-    g = np.asarray(gray, np.float32)
+    from .transfer import linearize, resolve
+
+    raw = np.asarray(gray)
+    if raw.ndim == 3:
+        raw = cv2.cvtColor(raw, cv2.COLOR_BGR2GRAY)
+    # channel 0: linear light, where the edge is located; channel 1: the encoded values on the
+    # 0..255 scale, where the contrast test keeps its meaning (noise is about even there)
+    enc = raw.astype(np.float32) * np.float32(255.0 / 65535.0 if raw.dtype == np.uint16 else 1.0)
+    g = np.ascontiguousarray(np.dstack([linearize(raw, resolve(camera.transfer, raw.dtype)), enc]))
     c = as_points2(corners_px).reshape(4, 2).copy()
     K, D = camera.camera_matrix, camera.dist_coeffs
     for _ in range(iterations):
@@ -241,17 +257,19 @@ def refine_marker_corners(gray: np.ndarray, camera: Camera, corners_px: np.ndarr
             t = np.linspace(0.12, 0.88, m)
             q = p0[None] + (t * L)[:, None] * d[None]
             S = q[:, None, :] + offs[None, :, None] * n[None, None, :]
-            prof = cv2.remap(g, S[..., 0].astype(np.float32), S[..., 1].astype(np.float32), cv2.INTER_LINEAR,
+            both = cv2.remap(g, S[..., 0].astype(np.float32), S[..., 1].astype(np.float32), cv2.INTER_LINEAR,
                              borderMode=cv2.BORDER_REPLICATE)
+            prof, prof_enc = both[..., 0], both[..., 1]
             lo = prof[:, :3].mean(axis=1)  # inside: the black border
             hi = prof[:, -3:].mean(axis=1)  # outside: the white surround
+            contrast = prof_enc[:, -3:].mean(axis=1) - prof_enc[:, :3].mean(axis=1)
             level = 0.5 * (lo + hi)
             # the upward crossing of the half level nearest the side's current position
             above = prof >= level[:, None]
             cross = above[:, 1:] & ~above[:, :-1]
             dist = np.where(cross, np.abs(offs[:-1] + 0.125)[None, :], np.inf)
             i = np.argmin(dist, axis=1)
-            good = np.isfinite(dist[np.arange(m), i]) & (hi - lo >= 15)
+            good = np.isfinite(dist[np.arange(m), i]) & (contrast >= 15) & (hi > lo)
             if good.sum() < 5:
                 return None
             j = np.nonzero(good)[0]
@@ -479,8 +497,9 @@ def refine_pose(gray: np.ndarray, camera: Camera, markers: Markers, *, min_marke
 
     Parameters
     ----------
-    gray : ndarray, shape (H, W) uint8
-        The image (greyscale; BGR is converted).
+    gray : ndarray, shape (H, W) uint8 or uint16
+        The image (greyscale; BGR is converted). The marker corners are refined in linear light
+        with ``camera.transfer`` (:func:`refine_marker_corners`).
     camera : Camera
         Calibrated camera, posed or not; its pose (if any) is the reference for
         ``moved_mm``/``moved_deg`` and a starting guess.

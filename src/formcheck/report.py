@@ -136,6 +136,34 @@ def _entry(value, U, lo, hi, extra=None, unit="mm"):
     return d
 
 
+#: The paper's thickness tolerance (+0/-2 mm), applied to the profile height where it is measured.
+PROFILE_HEIGHT_TOL_MM = (-2.0, 0.0)
+
+
+def _cross_section(det: Detection, side: str, design: Design) -> dict:
+    """Which edges carried a side (``edges_used``) and, where the inner top edge and the inner foot
+    were both measured, the profile height from their parallax (``profile_height``).
+
+    The profile height's status is reported, not (yet) part of the verdict: a true profile height
+    equal to the design lies on the upper limit of +0/-2 mm, so under ISO 14253-1 it can never be
+    proven to pass, and the foot edge, down among magnets, grime and shadows, is not yet reliable
+    enough to fail a panel on (docs/detector.md)."""
+    d = (det.diagnostics.get("sides") or {}).get("outline", {}).get(side)
+    if not d:
+        return {}
+    out = {"edges_used": d.get("edges_used")}
+    h = d.get("height")
+    if h is not None and math.isfinite(h["height_mm"]) and math.isfinite(h["std_mm"]):
+        dev = h["height_mm"] - design.thickness_mm
+        U = K_COVERAGE * h["std_mm"]
+        lo, hi = PROFILE_HEIGHT_TOL_MM
+        out["profile_height"] = {"measured_mm": _num(h["height_mm"]), "design_mm": _num(design.thickness_mm),
+                                 "deviation_mm": _num(dev), "uncertainty": {"U_mm": _num(U), "k": K_COVERAGE},
+                                 "tolerance": {"lower_mm": lo, "upper_mm": hi}, "status": decide(dev, lo, hi, U),
+                                 "in_verdict": False}
+    return out
+
+
 def build_report(design: Design, camera: Camera, det: Detection, tol: Tolerances, provenance: dict | None = None,
                  registration: dict | None = None) -> InspectionResult:
     """Turn a detection into deviations, uncertainties, statuses and the verdict (pure)."""
@@ -202,6 +230,7 @@ def build_report(design: Design, camera: Camera, det: Detection, tol: Tolerances
         }
         if s_stats is not None:
             entry.update(_side_stats(s_stats))
+        entry.update(_cross_section(det, name, design))
         rep["sides"][name] = entry
         statuses.append(status)
         if st_o == FAIL:

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 from pydantic import BaseModel, ConfigDict, Field
 
 from .errors import ToleranceError
-from .schema import validate
+from .schema import LIMITS, number, validate
 
 __all__ = ["Tolerances", "tolerances_from_dict", "decide", "PASS", "FAIL", "INCONCLUSIVE", "combine"]
 
@@ -64,27 +64,42 @@ class Tolerances:
         }
 
 
+#: Largest tolerance accepted, mm and degrees (a larger one checks nothing a tape would not).
+TOL_LIMIT_MM, TOL_LIMIT_DEG = 100.0, 10.0
+_TolMM = number(gt=0, le=TOL_LIMIT_MM, unit="mm")
+
+
 class _Rule(BaseModel):
     model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
-    up_to_mm: float | None = Field(default=None, gt=0)
-    tolerance_mm: float = Field(gt=0)
+    up_to_mm: number(gt=0, le=100_000, unit="mm") | None = None
+    tolerance_mm: _TolMM
 
 
 class _TolModel(BaseModel):
     model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
-    dimension_rules: list[_Rule] | None = Field(default=None, min_length=1)
-    orientation_deg: float | None = Field(default=None, gt=0)
-    opening_mm: float | None = Field(default=None, gt=0)
-    position_mm: float | None = Field(default=None, gt=0)
-    diagonal_mm: float | None = Field(default=None, gt=0)
-    straightness_mm: float | None = Field(default=None, gt=0)
+    dimension_rules: list[_Rule] = Field(default=None, min_length=1, max_length=LIMITS["dimension_rules"])
+    orientation_deg: number(gt=0, le=TOL_LIMIT_DEG, unit="deg") = None
+    opening_mm: _TolMM = None
+    position_mm: _TolMM | None = None
+    diagonal_mm: _TolMM | None = None
+    straightness_mm: _TolMM | None = None
+
+
+_NULLABLE = "only position_mm, diagonal_mm, straightness_mm and a rule's up_to_mm may be null; leave a key out for its default"
+
+
+def _explain(err: dict, loc: str) -> str | None:
+    if err.get("input", 0) is None:
+        msg = err["msg"].removeprefix("Value error, ")
+        return f"{msg} ({_NULLABLE})"
+    return None
 
 
 def tolerances_from_dict(data) -> Tolerances:
     """Validate a tolerance file's content; absent keys keep the defaults."""
     if not isinstance(data, dict):
         raise ToleranceError("tolerance file: expected a JSON object")
-    m = validate(_TolModel, data, ToleranceError, "tolerance file")
+    m = validate(_TolModel, data, ToleranceError, "tolerance file", _explain)
     base = Tolerances()
     kw = {k: v for k, v in m.model_dump().items() if k in data and k != "dimension_rules"}
     if m.dimension_rules is not None:

@@ -54,7 +54,12 @@ def test_calibrate_writes_camera_and_report(image_dir, tmp_path, truth):
     import json
 
     rep = json.loads(js.read_text())
-    assert rep["images_used"] == 10 and len(rep["worst_images"]) == 3
+    # the boards are sRGB-encoded: one steep view at the frame's edge keeps too few markers legible
+    assert rep["images_used"] + len(rep["rejected"]) == 10 and rep["images_used"] >= 9
+    assert len(rep["worst_images"]) == 3 and rep["distinct_views"] == rep["images_used"]
+    from formcheck.transfer import SRGB
+
+    assert cam.transfer == SRGB and rep["transfer"] == {"kind": "srgb"}  # --transfer defaults to srgb
     # the output exists now: without --force it is refused
     r = _run(["calibrate", *_images(image_dir), *ARGS, "--out", str(out)])
     assert r.exit_code == 2 and "output file exists" in r.output and "--force" in r.output
@@ -160,3 +165,122 @@ def test_calibrate_chessboard(tmp_path, truth):
     cam = read_camera(out)
     assert len(cam.dist_coeffs) == 4 and cam.intrinsics_std.shape == (8,)
     assert cam.camera_matrix[0, 0] == pytest.approx(560.0, rel=2e-3)
+
+
+# ------------------------------------------------------------------ transfer curve
+@pytest.mark.parametrize("value, expect", [("linear", {"kind": "linear"}), ("2.2", {"kind": "gamma", "gamma": 2.2}),
+                                           ("SRGB", {"kind": "srgb"})])
+def test_calibrate_transfer_option(image_dir, tmp_path, value, expect):
+    out = tmp_path / "camera.yaml"
+    r = _run(["calibrate", *_images(image_dir), *ARGS, "--transfer", value, "--out", str(out)])
+    assert r.exit_code == 0, r.output
+    assert read_camera(out).transfer.to_dict() == expect
+
+
+def test_calibrate_transfer_curve_file(image_dir, tmp_path):
+    curve = tmp_path / "response.txt"
+    curve.write_text("# measured response, one linear value per code\n"
+                     + "\n".join(f"{(k / 255) ** 2.2 * 4000:.4f}" for k in range(256)) + "\n")
+    out = tmp_path / "camera.yaml"
+    r = _run(["calibrate", *_images(image_dir), *ARGS, "--transfer", str(curve), "--out", str(out)])
+    assert r.exit_code == 0, r.output
+    t = read_camera(out).transfer
+    assert t.kind == "curve" and len(t.curve) == 256 and t.curve[-1] == pytest.approx(4000.0)
+    # the curve file is an input: never written over
+    r = _run(["calibrate", *_images(image_dir), *ARGS, "--transfer", str(curve), "--out", str(curve), "--force"])
+    assert r.exit_code == 2 and "refusing to overwrite an input file" in r.output
+
+
+@pytest.mark.parametrize("value, words", [
+    ("banana", "transfer must be srgb, linear"),
+    ("9", "gamma must be a number from 0.2 to 5"),
+    ("nan", "gamma must be a number from 0.2 to 5"),
+])
+def test_calibrate_bad_transfer(image_dir, tmp_path, value, words):
+    out = tmp_path / "camera.yaml"
+    r = _run(["calibrate", *_images(image_dir)[:3], *ARGS, "--transfer", value, "--out", str(out)])
+    assert r.exit_code == 2 and "--transfer" in r.output and words in r.output
+    assert not out.exists()
+
+
+def test_calibrate_bad_transfer_curve_file(image_dir, tmp_path):
+    curve = tmp_path / "short.csv"
+    curve.write_text("0, 0.5, 1\n")
+    r = _run(["calibrate", *_images(image_dir)[:3], *ARGS, "--transfer", str(curve), "--out", str(tmp_path / "c.yaml")])
+    assert r.exit_code == 2 and "256, 1024, 4096 or 65536" in r.output
+    curve.write_text("zero, one\n")
+    r = _run(["calibrate", *_images(image_dir)[:3], *ARGS, "--transfer", str(curve), "--out", str(tmp_path / "c.yaml")])
+    assert r.exit_code == 2 and "numbers only" in r.output
+
+
+def test_calibrate_16_bit_images_warn_about_the_default_transfer(tmp_path, truth):
+    for k, (im, _, _) in enumerate(calibration_images(truth, SPEC, 10, seed=2, blur_px=0.8, noise=1.0,
+                                                      transfer="linear")):
+        cv2.imwrite(str(tmp_path / f"w{k:02d}.png"), im.astype(np.uint16) * 257)
+    imgs = sorted(str(p) for p in tmp_path.glob("w*.png"))
+    r = _run(["calibrate", *imgs, *ARGS, "--out", str(tmp_path / "a.yaml")])
+    assert r.exit_code == 0, r.output
+    assert "warning: 16-bit images, transfer srgb written" in r.output
+    r = _run(["calibrate", *imgs, *ARGS, "--transfer", "linear", "--out", str(tmp_path / "b.yaml")])
+    assert r.exit_code == 0 and "16-bit" not in r.output
+    cam = read_camera(tmp_path / "b.yaml")
+    assert cam.camera_matrix[0, 0] == pytest.approx(560.0, rel=2e-3)
+
+
+# ------------------------------------------------------------------ degenerate calibrations
+def test_copies_of_one_image_are_refused(image_dir, tmp_path):
+    src = _images(image_dir)[0]
+    copies = []
+    for k in range(6):
+        q = tmp_path / f"copy{k}.png"
+        q.write_bytes(open(src, "rb").read())
+        copies.append(str(q))
+    out = tmp_path / "camera.yaml"
+    r = _run(["calibrate", *copies, *ARGS, "--out", str(out)])
+    assert r.exit_code == 2, r.output
+    lines = [ln for ln in r.output.splitlines() if ln.startswith("formcheck: error:")]
+    assert len(lines) == 1
+    assert "only 1 distinct board view among 6 usable images" in lines[0]
+    assert "add images with the board tilted 20-45° in different directions" in lines[0]
+    assert not out.exists()
+
+
+@pytest.mark.parametrize("option, value, words", [
+    ("--max-image-rms", "0", "must be greater than 0"),
+    ("--max-image-rms", "-1", "must be greater than 0"),
+    ("--max-image-rms", "nan", "must be a finite number"),
+    ("--max-image-rms", "inf", "must be a finite number"),
+    ("--max-image-rms", "abc", "is not a number"),
+    ("--square-mm", "nan", "must be a finite number"),
+    ("--marker-mm", "-22", "must be greater than 0"),
+    ("--min-images", "0", "0 is not in the range"),
+])
+def test_calibrate_numeric_options_are_validated(image_dir, tmp_path, option, value, words):
+    args = list(ARGS)
+    if option in args:
+        args[args.index(option) + 1] = value
+    else:
+        args += [option, value]
+    out = tmp_path / "camera.yaml"
+    r = _run(["calibrate", *_images(image_dir)[:3], *args, "--out", str(out)])
+    assert r.exit_code == 2 and option in r.output and words in r.output, r.output
+    assert not out.exists()
+
+
+@pytest.mark.parametrize("args, words", [
+    (["--dpi", "nan"], "must be a finite number"),
+    (["--dpi", "0"], "must be greater than 0"),
+    (["--px-per-mm", "-4"], "must be greater than 0"),
+    (["--px-per-mm", "inf"], "must be a finite number"),
+    (["--dpi", "300", "--margin-mm", "-5"], "must be at least 0"),
+    (["--dpi", "300", "--margin-mm", "nan"], "must be a finite number"),
+    (["--dpi", "300", "--square-mm", "0"], "must be greater than 0"),
+])
+def test_board_numeric_options_are_validated(tmp_path, args, words):
+    base = ["board", "--chessboard", "9x6", "--square-mm", "25"]
+    if "--square-mm" in args:
+        base = ["board", "--chessboard", "9x6"]
+    out = tmp_path / "b.png"
+    r = _run([*base, *args, "--out", str(out)])
+    assert r.exit_code == 2 and words in r.output, r.output
+    assert not out.exists()

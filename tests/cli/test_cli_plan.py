@@ -52,3 +52,25 @@ def test_plan_bad_inputs(args, words):
             base += args[k:k + 2]
     r = _run(base)
     assert r.exit_code == 2 and words in r.output
+
+
+@pytest.mark.parametrize("option, value, words", [
+    ("--focal-mm", "nan", "must be a finite number"),
+    ("--focal-mm", "0", "must be greater than 0"),
+    ("--height-mm", "inf", "must be a finite number"),
+    ("--pixel-um", "-3.45", "must be greater than 0"),
+    ("--profile-height-mm", "-1", "must be at least 0"),
+    ("--profile-height-mm", "nan", "must be a finite number"),
+    ("--edge-sigma-px", "nan", "must be a finite number"),
+    ("--scale-rel-std", "-1e-4", "must be at least 0"),
+    ("--tolerance-mm", "0", "must be greater than 0"),
+    ("--points-per-side", "1", "1 is not in the range"),
+])
+def test_plan_numeric_options_are_validated(option, value, words):
+    base = list(BASE)
+    if option in base:
+        base[base.index(option) + 1] = value
+    else:
+        base += [option, value]
+    r = _run(base)
+    assert r.exit_code == 2 and option in r.output and words in r.output, r.output

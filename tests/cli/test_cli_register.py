@@ -130,3 +130,34 @@ def test_image_size_and_usage_errors(setup, tmp_path):
     r = _run(["register", str(d / "table.png"), "--camera", str(tmp_path / "none.yaml"), "--markers",
               str(d / "markers.json"), "--out", str(tmp_path / "c.yaml")])
     assert r.exit_code == 2 and "camera file not found" in _one_error_line(r)
+
+
+def test_register_keeps_the_transfer_of_its_camera(setup, tmp_path):
+    from dataclasses import replace
+
+    from formcheck.transfer import Transfer
+
+    d, truth, _ = setup
+    cam_in = tmp_path / "intr_srgb.yaml"
+    intr = read_camera(d / "intrinsics.yaml")
+    write_camera(cam_in, replace(intr, transfer=Transfer("srgb")))
+    out = tmp_path / "camera.yaml"
+    r = _run(["register", str(d / "table.png"), "--camera", str(cam_in), "--markers", str(d / "markers.json"),
+              "--out", str(out)])
+    assert r.exit_code == 0, r.output
+    cam = read_camera(out)
+    assert cam.transfer == Transfer("srgb") and cam.has_pose
+    # a camera file without the key stays without it (the default by bit depth applies)
+    out2 = tmp_path / "camera2.yaml"
+    r = _run(["register", str(d / "table.png"), "--camera", str(d / "intrinsics.yaml"), "--markers",
+              str(d / "markers.json"), "--out", str(out2)])
+    assert r.exit_code == 0 and read_camera(out2).transfer is None
+
+
+@pytest.mark.parametrize("value", ["1", "0", "-3", "x"])
+def test_register_min_markers_is_validated(setup, tmp_path, value):
+    d, _, _ = setup
+    r = _run(["register", str(d / "table.png"), "--camera", str(d / "intrinsics.yaml"), "--markers",
+              str(d / "markers.json"), "--out", str(tmp_path / "c.yaml"), "--min-markers", value])
+    assert r.exit_code == 2 and "--min-markers" in r.output
+    assert not (tmp_path / "c.yaml").exists()

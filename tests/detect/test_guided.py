@@ -54,8 +54,9 @@ def test_noise_keeps_accuracy(design, camera):
 def test_wrong_polarity_forced_fails_loudly_or_differs(design, camera, ideal_scene):
     # forcing the wrong polarity locks onto other edges: sizes are tens of mm off, never silently right
     det = get_detector("guided")(ideal_scene.image, camera, design, polarity="falling")
-    m = det.contours["outline"]
-    if m.ok:
+    m = det.contours.get("outline")
+    assert m is not None or "not found" in det.reason
+    if m is not None and m.ok:
         v = deviation_vector(m.corners_mm, design.outline.corners_mm)
         assert abs(v[8]) > 10 or abs(v[9]) > 10
 

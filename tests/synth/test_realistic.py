@@ -11,15 +11,25 @@ import pytest
 from formcheck.design import SIDE_NAMES, rectangle_design
 from formcheck.synth import Deviations, SceneOptions, default_camera, generate
 from formcheck.synth.realistic import Occluder, RealisticOptions
+from formcheck.transfer import SRGB, linearize
 
 DESIGN = rectangle_design(3000, 1500, 200)
 CAM = default_camera(DESIGN, image_size=(1296, 972))
 DEV = Deviations(offsets_mm=(2.0, -3.0, 1.0, 4.0), placement_mm=(5.0, -3.0))
 #: camera effects off: the image is the exact rendering, quantised
 CLEAN = {"blur_px": 0.0, "read_noise_dn": 0.0, "shot_noise_gain_dn": 0.0, "jpeg_quality": None}
-#: everything but the formwork off
+#: everything but the formwork off (default shades, no pallet edge)
 BARE = dict(CLEAN, table_texture=False, plotter_lines=False, rebar=False, n_embedded=0, n_magnets=0, shadows=False,
-            formwork_texture=False, profile_residue=False, light_range=(1.0, 1.0), vignetting=0.0)
+            formwork_texture=False, profile_residue=False, light_range=(1.0, 1.0), vignetting=0.0,
+            profile_finish=False, n_inner_magnets=0, edge_dirt_probability=0.0, fixed_edge=False,
+            profile_foot_mm=(0.0, 0.0))
+#: the clutter that keeps the inner top edge's step clean and contrasted (the exactness tests'
+#: scenes, whose estimator takes the plateaus 2 px either side of the edge): no dirt reaching the
+#: edge, no glossy low-contrast tops, bright finishes (a dark one's step spans few 8-bit codes: its
+#: edge is located only to ~0.1 px after quantisation), no crane-beam shadow (its penumbra, a
+#: light gradient across the edge over ~30 px, biases that estimator by up to 0.08 px)
+EXACT = dict(CLEAN, edge_dirt_probability=0.0, profile_gloss_probability=0.0, profile_finishes=("bare",),
+             beam_shadow_probability=0.0)
 
 
 def scene(seed=0, dev=DEV, **realistic):
@@ -50,7 +60,7 @@ def edge_errors(sc, side, n=60, bias_px=0.0):
     ``alpha`` of each pixel; with the plateaus on either side taken two pixels away, the edge
     position is exact for the renderer's pixel ramp (the integral of the coverage).
     """
-    img = sc.image.astype(float)
+    img = linearize(sc.image, SRGB).astype(float)  # sRGB-encoded: measure in linear light
     t = sc.design.thickness_mm
     c = np.asarray(sc.truth["corners_mm"]["outline"])
     i = SIDE_NAMES.index(side)
@@ -115,7 +125,7 @@ def test_same_seed_same_image_different_seed_different():
     assert np.array_equal(a.image, b.image)
     assert a.truth["scene"] == b.truth["scene"]
     assert np.mean(a.image != c.image) > 0.3
-    assert a.jpeg_quality == 85
+    assert a.jpeg_quality == 90
     json.dumps(a.truth)  # the truth (with the scene description) is JSON-serialisable
 
 
@@ -131,7 +141,7 @@ def test_jpeg_off_and_features_are_independent():
 # ------------------------------------------------------------------ geometry
 @pytest.mark.parametrize("seed", [0, 1])
 def test_inner_top_edge_stays_exact_with_all_clutter(seed):
-    sc = scene(seed=seed, **CLEAN)
+    sc = scene(seed=seed, **EXACT)
     for side in SIDE_NAMES:
         err = np.abs(edge_errors(sc, side))
         # a few positions lie in the penumbra of a shadow crossing the edge obliquely
@@ -140,7 +150,7 @@ def test_inner_top_edge_stays_exact_with_all_clutter(seed):
 
 
 def test_edge_check_detects_a_tenth_of_a_pixel():
-    sc = scene(seed=0, **CLEAN)
+    sc = scene(seed=0, **EXACT)
     for side in SIDE_NAMES:
         assert np.median(np.abs(edge_errors(sc, side, n=20, bias_px=0.1))) > 0.07
 
@@ -262,3 +272,250 @@ def test_empty_table_has_no_formwork_but_clutter():
     for side in SIDE_NAMES:
         r, c = _profile_top_mid_px(full, side)
         assert full.image[r, c] > 190 and sc.image[r, c] < 190
+
+
+# ------------------------------------------------------------- sRGB, noise
+def _lin(sc):
+    return linearize(sc.image, SRGB).astype(float)
+
+
+def test_realistic_output_is_srgb_encoded_and_noise_is_linear():
+    # a flat table: its encoded value is the option's grey level, not its linear light
+    flat = scene(seed=0, **dict(BARE, empty_table=True))
+    assert np.all(flat.image == 120)
+    # shot noise in linear light: variance = gain x linear signal, whatever the level
+    sc = scene(seed=1, **dict(BARE, read_noise_dn=0.0, shot_noise_gain_dn=2.0))
+    lin = _lin(sc)
+    r, c = _profile_top_mid_px(sc, "top")
+    patches = {"table": lin[5:60, 5:300], "top": lin[r - 1:r + 2, c - 150:c + 150]}
+    for name, p in patches.items():
+        assert abs(p.var() / p.mean() - 2.0) < 0.35, (name, p.mean(), p.var())
+    assert patches["top"].mean() > 2.5 * patches["table"].mean()
+    # encoded, the brighter profile top is *less* noisy than the table (the sRGB slope falls)
+    enc = sc.image.astype(float)
+    assert enc[r - 1:r + 2, c - 150:c + 150].std() < enc[5:60, 5:300].std()
+    info = sc.truth["scene"]
+    assert info["encoding"] == "srgb" and info["noise"]["linear"] is True
+
+
+# ------------------------------------------------------------------ finishes
+def test_per_side_finishes_differ_and_are_drawn():
+    # seed 6: a bare galvanised top brighter than the table and a painted one darker than it
+    sc = scene(seed=6, **dict(BARE, profile_finish=True))
+    fin = sc.truth["scene"]["finishes"]
+    assert len({f["kind"] for f in fin.values()}) >= 3
+    tops = {}
+    for side in SIDE_NAMES:
+        tops[side] = int(sc.image[_profile_top_mid_px(sc, side)])
+        assert abs(tops[side] - fin[side]["top_shade"]) <= 1, (side, tops[side], fin[side])
+        assert fin[side]["inner_shade"] < fin[side]["top_shade"] or fin[side]["glossy"]
+    assert max(tops.values()) > 120 + 60 and min(tops.values()) < 120 - 40
+    # off: every side has the default shades
+    plain = scene(seed=6, **BARE)
+    assert {int(plain.image[_profile_top_mid_px(plain, s)]) for s in SIDE_NAMES} == {205}
+
+
+def test_glossy_tops_are_as_bright_as_their_neighbour():
+    sc = scene(seed=2, **dict(BARE, profile_finish=True, profile_gloss_probability=1.0))
+    fin = sc.truth["scene"]["finishes"]
+    lin = _lin(sc)
+    c = np.asarray(sc.truth["corners_mm"]["outline"])
+    t = sc.design.thickness_mm
+    for i, side in enumerate(SIDE_NAMES):
+        f = fin[side]
+        assert f["glossy"] and 0.02 <= abs(f["gloss_contrast"]) <= 0.12
+        a, b = c[i], c[(i + 1) % 4]
+        n = np.array([(b - a)[1], -(b - a)[0]]) / np.linalg.norm(b - a)
+        mid = 0.5 * (a + b)
+        w = sc.truth["scene"]["profile_width_mm"][side]
+        top = sc.camera.project([[*(mid + 0.5 * w * n), -t]])[0]
+        if f["gloss_edge"] == "inner":  # the inner face, half-way down (the camera is inside)
+            nb = sc.camera.project([[*mid, -0.5 * t]])[0]
+        else:  # beyond the outer top edge: the table outside
+            nb = sc.camera.project([[*(mid + (w + 40) * n), 0.0]])[0]
+        vt, vn = (lin[int(round(p[1])), int(round(p[0]))] for p in (top, nb))
+        assert abs(vt / vn - 1.0) < 0.14, (side, f, vt, vn)
+
+
+# ---------------------------------------------------------------- fixed edge
+def test_fixed_edge_lies_beside_the_top_side():
+    # a wide gap, so that its middle is not hidden behind the top profile (parallax ~35 mm here)
+    base = dict(BARE, fixed_edge=True, fixed_edge_gap_mm=(100.0, 150.0))
+    sc = scene(seed=3, **base)
+    fe = sc.truth["scene"]["fixed_edge"]
+    c = np.asarray(sc.truth["corners_mm"]["outline"])
+    w_top = sc.truth["scene"]["profile_width_mm"]["top"]
+    y_outer = min(c[0][1], c[1][1]) - w_top
+    y0, y1 = fe["y_mm"]
+    assert 100 <= y_outer - y1 <= 150 and abs(fe["gap_mm"] - (y_outer - y1)) < 1e-6
+    assert 50 <= y1 - y0 <= 80 and 60 <= fe["height_mm"] <= 100
+    lin = _lin(sc)
+    off = scene(seed=3, **dict(BARE, fixed_edge=False))
+    lin_off = _lin(off)
+    h = fe["height_mm"]
+    xs = np.linspace(c[0][0] - 200, c[1][0] + 200, 25)
+    bar = sc.camera.project(np.column_stack([xs, np.full(25, 0.5 * (y0 + y1)), np.full(25, -h)]))
+    gap = sc.camera.project(np.column_stack([xs, np.full(25, y1 + 30.0), np.zeros(25)]))
+    # a long straight strongly contrasted line along the whole image: bright bar, dark gap
+    vb = np.array([lin[int(round(p[1])), int(round(p[0]))] for p in bar])
+    vg = np.array([lin[int(round(p[1])), int(round(p[0]))] for p in gap])
+    inside = (xs > c[0][0] + 100) & (xs < c[1][0] - 100)
+    assert np.all(vb > 1.4 * vg[inside].max()), (vb, vg)
+    to_lin_120 = float(linearize(np.array([120], np.uint8), SRGB)[0])
+    assert np.all(np.abs(vg[inside] / to_lin_120 - fe["gap_factor"]) < 0.05)
+    # and it is not there when switched off: the table
+    vb_off = np.array([lin_off[int(round(p[1])), int(round(p[0]))] for p in bar])
+    assert np.allclose(vb_off, to_lin_120, rtol=0.03)
+    # the bar's edges run through the image beside the top side's search band (within 250 mm)
+    assert y_outer - y0 < 250
+
+
+# ------------------------------------------------------------------- magnets
+def test_magnets_touch_the_inner_face_and_never_the_edge():
+    with_m = scene(seed=4, **dict(BARE, n_inner_magnets=6))
+    without = scene(seed=4, **BARE)
+    mags = [m for m in with_m.truth["scene"]["magnets"] if m.get("inside")]
+    assert len(mags) >= 4
+    c = np.asarray(with_m.truth["corners_mm"]["outline"])
+    t = with_m.design.thickness_mm
+    diff = np.abs(with_m.image.astype(int) - without.image.astype(int)) > 3
+    for m in mags:
+        i = SIDE_NAMES.index(m["side"])
+        a, b = c[i], c[(i + 1) % 4]
+        n = np.array([(b - a)[1], -(b - a)[0]]) / np.linalg.norm(b - a)
+        foot = np.asarray(m["footprint_mm"])
+        d = (foot - a) @ n  # outward distance of the footprint's corners from the inner face
+        assert -1.0 <= d.max() <= 0.0 and 105 <= -d.min() <= 115, d  # touching it, inside
+        assert m["z_mm"] == [0.0, -70.0]
+        # in the image the magnet hides the inner face's lower part where it stands: the point
+        # of the face 20 mm above the table, in the middle of the magnet, shows the magnet
+        q = with_m.camera.project([[*(foot.mean(axis=0) + (0.0 - (foot.mean(axis=0) - a) @ n) * n), -20.0]])[0]
+        assert diff[int(round(q[1])), int(round(q[0]))], (m, q)
+    # ... but nothing changes within 1.5 px of the projected inner top edge
+    ys, xs = np.nonzero(diff)
+    poly = outline_px(with_m).astype(np.float32).reshape(-1, 1, 2)
+    dist = [cv2.pointPolygonTest(poly, (float(x), float(y)), True) for x, y in zip(xs[::7], ys[::7])]
+    assert min(dist) > 1.5
+    assert np.all(np.abs(edge_errors(with_m, "top")) < 0.05)
+
+
+# -------------------------------------------------------------- edge dirt
+def _band_px(sc, side, lo_mm, hi_mm, n=400):
+    """Pixels of the top face between lo_mm and hi_mm from the inner top edge (inclusive rounding)."""
+    c = np.asarray(sc.truth["corners_mm"]["outline"])
+    i = SIDE_NAMES.index(side)
+    a, b = c[i], c[(i + 1) % 4]
+    nrm = np.array([(b - a)[1], -(b - a)[0]]) / np.linalg.norm(b - a)
+    s = np.linspace(0.1, 0.9, n)
+    out = []
+    for d in np.linspace(lo_mm, hi_mm, 3):
+        pts = a + np.outer(s, b - a) + d * nrm
+        out.append(sc.camera.project(np.column_stack([pts, np.full(n, -sc.design.thickness_mm)])))
+    return np.rint(np.concatenate(out)).astype(int)
+
+
+def test_dirt_reaches_the_edge_on_dirty_sides_only():
+    clean = scene(seed=5, **dict(CLEAN, edge_dirt_probability=0.0, n_edge_scratches=(12, 12), edge_grime=(0.4, 0.4)))
+    dirty = scene(seed=5, **dict(CLEAN, edge_dirt_probability=1.0, n_edge_scratches=(12, 12), edge_grime=(0.4, 0.4)))
+    assert clean.truth["corners_mm"] == dirty.truth["corners_mm"]  # the truth is the geometric edge
+    assert all(v["dirty"] for v in dirty.truth["scene"]["edge_dirt"].values())
+    assert not any(v["dirty"] for v in clean.truth["scene"]["edge_dirt"].values())
+    near_edge = []
+    for side in SIDE_NAMES:
+        sc_d = dirty.truth["scene"]["edge_dirt"][side]
+        assert len(sc_d["scratches"]) == 12 and sc_d["grime"] == 0.4
+        assert any(s["dist_mm"] < 4.0 for s in sc_d["scratches"])  # some right beside the edge
+        p = _band_px(dirty, side, 2.0, 5.0)  # the first millimetres of the top face
+        a = _lin(clean)[p[:, 1], p[:, 0]]
+        b = _lin(dirty)[p[:, 1], p[:, 0]]
+        near_edge.append(np.mean(np.abs(b / a - 1.0) > 0.1))
+    # dirt (grime, scratches, residue, rust) changes most of the top face next to the edge
+    assert min(near_edge) > 0.3, near_edge
+    # on clean sides the texture next to the edge is the band texture: equal on both faces
+    for side in SIDE_NAMES:
+        assert np.median(np.abs(edge_errors(scene(seed=5, **EXACT), side))) < 0.03
+
+
+# ------------------------------------------------------------------ the beam
+def test_crane_beam_shadow_crosses_the_scene():
+    opts = dict(BARE, shadows=True, n_crossing_shadows=0, n_table_shadows=0, profile_shadow_sides=0,
+                beam_shadow_probability=1.0)
+    sc = scene(seed=7, **opts)
+    beams = [s for s in sc.truth["scene"]["shadows"] if s["kind"] == "beam"]
+    assert len(beams) == 1
+    bm = beams[0]
+    assert 300 <= bm["width_mm"] <= 900 and 30 <= bm["penumbra_mm"] <= 150 and 0.15 <= bm["factor"] <= 0.5
+    u, cen = np.array(bm["direction"]), np.array(bm["centre_mm"])
+    lin = _lin(sc)
+    table = float(linearize(np.array([120], np.uint8), SRGB)[0])
+    inner = np.asarray(sc.truth["corners_mm"]["outline"])
+    lo, hi = inner.min(axis=0) - 250, inner.max(axis=0) + 250
+    from scipy.special import ndtr
+
+    want = 1.0 - (1.0 - bm["factor"]) * ndtr(0.5 * bm["width_mm"] / bm["penumbra_mm"])
+    got = []
+    for k in np.linspace(-4000, 4000, 161):
+        p = cen + k * u  # on the band's middle line, on the table outside the formwork
+        if np.all(p > lo) and np.all(p < hi):
+            continue
+        q = sc.camera.project([[*p, 0.0]])[0]
+        if 2 <= q[0] < 1294 and 2 <= q[1] < 970:
+            got.append(lin[int(round(q[1])), int(round(q[0]))] / table)
+    assert len(got) > 5
+    assert np.allclose(got, want, atol=0.03), (got, want)
+    off = scene(seed=7, **dict(opts, beam_shadow_probability=0.0))
+    assert not [s for s in off.truth["scene"]["shadows"] if s["kind"] == "beam"]
+
+
+# ------------------------------------------------- profile section, parallax
+@pytest.mark.parametrize("offset_y, seen_top", [(300.0, True), (-117.6, None), (-250.0, False)])
+def test_deep_profiles_tilted_camera_inner_faces_and_exact_edges(offset_y, seen_top):
+    """300 mm deep profiles, camera 8 degrees off nadir: wide inner faces, one edge-on or hidden."""
+    design = rectangle_design(3000, 1500, 300)
+    cam = default_camera(design, image_size=(1296, 972), tilt_deg=(-8.0, 0.0), offset_mm=(0.0, offset_y))
+    opts = dict(BARE, profile_width_range_mm=None)
+    sc = generate(design, cam, DEV, options=SceneOptions(kind="realistic", seed=1, realistic=opts))
+    fin = sc.truth["scene"]["finishes"]
+    C = cam.centre_table_mm
+    c = np.asarray(sc.truth["corners_mm"]["outline"])
+    assert fin["bottom"]["inner_face_seen"] and fin["left"]["inner_face_seen"] and fin["right"]["inner_face_seen"]
+    if seen_top is not None:
+        assert fin["top"]["inner_face_seen"] is seen_top
+        assert fin["top"]["outer_face_seen"] is bool(C[1] < c[0][1] - 60.0)
+    img = sc.image.astype(int)
+    # inside the top side's inner top edge: the inner face (85) when it is seen, else the table (120)
+    mid = 0.5 * (c[0] + c[1])
+    q, qm = cam.project([[mid[0], mid[1], -300.0], [mid[0], mid[1], -150.0]])
+    col = int(round(q[0]))
+    if seen_top is True:  # half-way down the inner face
+        assert abs(img[int(round(qm[1])), col] - 85) <= 2
+    elif seen_top is False:  # no dark band inside the edge: the table right away
+        assert np.all(np.abs(img[int(round(q[1])) + 2:int(round(q[1])) + 9, col] - 120) <= 2)
+    # the inner faces of the bottom side: a wide band (parallax), in the image between the edge
+    # at z = -300 and the base at z = 0
+    qb = cam.project([[mid[0], c[2][1], -300.0], [mid[0], c[2][1], 0.0]])
+    assert abs(qb[0][1] - qb[1][1]) > 20
+    # the geometry is exact. Seen nearly edge-on, the inner face is a sub-pixel dark band inside
+    # the edge pixel, which the two-plateau estimator cannot see past: give the vertical faces the
+    # table's shade for this check (only the top face's coverage is measured then)
+    flat = generate(design, cam, DEV, options=SceneOptions(kind="realistic", seed=1, realistic=opts,
+                                                          shades={"inner": 120.0, "outer": 120.0}))
+    for side in SIDE_NAMES:
+        err = np.abs(edge_errors(flat, side))
+        assert np.median(err) < 0.02 and np.max(err) < 0.06, (side, np.median(err), np.max(err))
+
+
+def test_profile_widths_per_side():
+    sc = scene(seed=8, **dict(BARE, profile_width_range_mm=(40.0, 80.0)))
+    w = sc.truth["scene"]["profile_width_mm"]
+    assert all(40 <= v <= 80 for v in w.values()) and len({round(v, 3) for v in w.values()}) == 4
+    c = np.asarray(sc.truth["corners_mm"]["outline"])
+    t = sc.design.thickness_mm
+    img = sc.image.astype(int)
+    for i, side in enumerate(SIDE_NAMES):
+        a, b = c[i], c[(i + 1) % 4]
+        n = np.array([(b - a)[1], -(b - a)[0]]) / np.linalg.norm(b - a)
+        mid = 0.5 * (a + b)
+        on, off = sc.camera.project([[*(mid + (w[side] - 8) * n), -t], [*(mid + (w[side] + 8) * n), -t]])
+        assert img[int(round(on[1])), int(round(on[0]))] == 205  # still the top face
+        assert img[int(round(off[1])), int(round(off[0]))] != 205  # beyond its outer top edge

@@ -30,6 +30,26 @@ COMMANDS = {
 
 
 class LazyGroup(click.Group):
+    def main(self, *args, standalone_mode: bool = True, **kwargs):
+        """click's main, with usage errors (bad option values too) as one line: ``formcheck: error: ...``."""
+        if not standalone_mode:
+            return super().main(*args, standalone_mode=False, **kwargs)
+        try:
+            rv = super().main(*args, standalone_mode=False, **kwargs)
+        except click.exceptions.Abort:
+            click.echo("formcheck: interrupted", err=True)
+            sys.exit(130)
+        except click.ClickException as exc:
+            if type(exc).__name__ == "NoArgsIsHelpError":  # `formcheck` alone: the help, as click shows it
+                exc.show()
+                sys.exit(exc.exit_code)
+            msg = " ".join(exc.format_message().split())
+            ctx = getattr(exc, "ctx", None)
+            hint = f" (see '{ctx.command_path} --help')" if isinstance(exc, click.UsageError) and ctx else ""
+            click.echo(f"formcheck: error: {msg}{hint}", err=True)
+            sys.exit(exc.exit_code)
+        sys.exit(rv if isinstance(rv, int) else 0)
+
     def list_commands(self, ctx):
         return list(COMMANDS)
 
@@ -59,18 +79,72 @@ def cli():
     """
 
 
+class Terminated(KeyboardInterrupt):
+    """SIGTERM, raised where the program is, so that cleanup (temporary files) runs as for Ctrl-C."""
+
+
+def _on_sigterm(signum, frame):
+    raise Terminated()
+
+
+def _quiet_stdout() -> None:
+    """stdout is gone (a closed pipe): send what is still printed, and the final flush, nowhere."""
+    import os
+
+    try:
+        fd = sys.stdout.fileno()
+    except (AttributeError, OSError, ValueError):
+        return
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, fd)
+        os.close(devnull)
+    except OSError:
+        pass
+
+
+def echo_out(*args, **kwargs) -> bool:
+    """``click.echo`` to stdout that survives a closed pipe (``| head -1``): False once stdout is gone."""
+    try:
+        click.echo(*args, **kwargs)
+        return True
+    except BrokenPipeError:
+        _quiet_stdout()
+        return False
+
+
 def run_guarded(fn, *args, **kwargs):
-    """Call ``fn``; turn formcheck errors into a one-line message and their exit code."""
+    """Call ``fn``; turn formcheck errors into a one-line message and their exit code.
+
+    SIGTERM is turned into an exception for the call (exit 143), so that the cleanup that runs
+    on Ctrl-C (no temporary file left behind) runs on it too.
+    """
+    import signal
+    import threading
+
     from ..errors import FormcheckError
 
+    old = None
+    if threading.current_thread() is threading.main_thread():
+        try:
+            old = signal.signal(signal.SIGTERM, _on_sigterm)
+        except (ValueError, OSError):
+            old = None
     try:
         return fn(*args, **kwargs)
     except FormcheckError as exc:
         click.echo(f"formcheck: error: {exc}", err=True)
         sys.exit(exc.exit_code)
+    except Terminated:
+        click.echo("formcheck: terminated", err=True)
+        sys.exit(143)
     except KeyboardInterrupt:
         click.echo("formcheck: interrupted", err=True)
         sys.exit(130)
+    except BrokenPipeError:  # stdout closed (| head) before the command was done: it did not finish
+        _quiet_stdout()
+        click.echo("formcheck: error: standard output was closed before the command finished", err=True)
+        sys.exit(2)
     except MemoryError:
         click.echo("formcheck: error: out of memory (image too large?)", err=True)
         sys.exit(2)
@@ -90,6 +164,9 @@ def run_guarded(fn, *args, **kwargs):
         click.echo(f"formcheck: internal error: {type(exc).__name__}: {' '.join(str(exc).split())[:300]} "
                    "(please report this, with the command and its input files)", err=True)
         sys.exit(4)
+    finally:
+        if old is not None:
+            signal.signal(signal.SIGTERM, old)
 
 
 def main(argv=None):

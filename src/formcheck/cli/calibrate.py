@@ -7,7 +7,7 @@ import sys
 import click
 
 from . import run_guarded
-from .common import force_option
+from .common import NON_NEGATIVE_FLOAT, POSITIVE_FLOAT, force_option
 
 _BOARD_HELP = "Board squares COLSxROWS (squares, not inner corners)."
 
@@ -30,12 +30,45 @@ def board_options(f):
     for opt in reversed([
         click.option("--charuco", metavar="COLSxROWS", help="ChArUco board: " + _BOARD_HELP),
         click.option("--chessboard", metavar="COLSxROWS", help="Plain chessboard: " + _BOARD_HELP),
-        click.option("--square-mm", type=float, help="Side of a square, mm."),
-        click.option("--marker-mm", type=float, help="Side of a ChArUco marker, mm."),
+        click.option("--square-mm", type=POSITIVE_FLOAT, help="Side of a square, mm."),
+        click.option("--marker-mm", type=POSITIVE_FLOAT, help="Side of a ChArUco marker, mm."),
         click.option("--dictionary", default="DICT_5X5_250", show_default=True, help="ArUco dictionary (ChArUco)."),
     ]):
         f = opt(f)
     return f
+
+
+def _read_curve(path) -> list[float]:
+    """A measured response curve from a text file: numbers separated by commas or white space,
+    lines starting with # ignored."""
+    import re
+    from pathlib import Path
+
+    text = "\n".join(ln for ln in Path(path).read_text(encoding="utf-8").splitlines() if not ln.lstrip().startswith("#"))
+    try:
+        return [float(x) for x in re.split(r"[,;\s]+", text.strip()) if x]
+    except ValueError:
+        raise click.BadParameter(f"{path}: a response curve file holds numbers only (one linear value per code)",
+                                 param_hint="--transfer") from None
+
+
+def _parse_transfer(ctx, param, value):
+    """--transfer: srgb, linear, a gamma (e.g. 2.2) or a file with a measured response curve."""
+    if value is None:
+        return None
+    from pathlib import Path
+
+    from ..errors import CameraError
+    from ..transfer import transfer_from_value
+
+    v = str(value).strip()
+    try:
+        if v.lower() not in ("srgb", "linear") and Path(v).is_file():
+            ctx.meta["formcheck_transfer_file"] = v  # an input: never written over
+            return transfer_from_value(_read_curve(v))
+        return transfer_from_value(v)
+    except (CameraError, UnicodeDecodeError) as exc:
+        raise click.BadParameter(str(exc), param_hint="--transfer") from None
 
 
 def _print_result(res, echo):
@@ -79,12 +112,19 @@ def _print_result(res, echo):
 @click.option("--fix-aspect", is_flag=True, help="Keep fx = fy.")
 @click.option("--keep-pose-from", type=click.Path(dir_okay=False), help="Copy rvec/tvec (and their covariance) "
               "from this camera file into the output.")
-@click.option("--max-image-rms", type=float, help="Reject images above this RMS [px] (default max(1, 3 x median)).")
-@click.option("--min-images", type=int, default=3, show_default=True)
+@click.option("--max-image-rms", type=POSITIVE_FLOAT,
+              help="Reject images above this RMS [px] (default max(1, 3 x median)).")
+@click.option("--min-images", type=click.IntRange(min=1), default=3, show_default=True,
+              help="Fewer usable images (or fewer than max(3, this) distinct views) is an error.")
+@click.option("--transfer", callback=_parse_transfer, metavar="srgb|linear|GAMMA|CURVE_FILE",
+              help="The camera's transfer curve, written to the camera file: srgb (8-bit cameras, the "
+                   "default), linear (16-bit or raw data), a gamma such as 2.2, or a text file of a measured "
+                   "response curve (256, 1024, 4096 or 65536 linear values, one per code). Board corners are "
+                   "refined in linear light with it.")
 @click.option("--json", "json_out", type=click.Path(dir_okay=False), help="Also write the report as JSON.")
 @force_option
 def calibrate(images, charuco, chessboard, square_mm, marker_mm, dictionary, out, dist_coeffs, fix_aspect,
-              keep_pose_from, max_image_rms, min_images, json_out, force):
+              keep_pose_from, max_image_rms, min_images, transfer, json_out, force):
     """Calibrate the camera's intrinsics and lens distortion from images of a board.
 
     Take 15-30 images of the board at varied tilts (up to 45 degrees) and distances, with the
@@ -104,7 +144,10 @@ def calibrate(images, charuco, chessboard, square_mm, marker_mm, dictionary, out
         from ..calibration import BoardDetection, calibrate as run_calibration, detect_board
         from ..errors import CameraError, ImageError
 
-        inputs = [*images, keep_pose_from]
+        from ..transfer import SRGB
+
+        tf = SRGB if transfer is None else transfer
+        inputs = [*images, keep_pose_from, click.get_current_context().meta.get("formcheck_transfer_file")]
         fio.check_outputs_distinct(out, json_out)
         fio.check_output(out, force, inputs)
         if json_out:
@@ -115,6 +158,7 @@ def calibrate(images, charuco, chessboard, square_mm, marker_mm, dictionary, out
         import numpy as np
 
         dets = []
+        deep = False
         with click.progressbar(images, label="detecting board", file=sys.stderr,
                                show_pos=True) as bar:
             for path in bar:
@@ -125,12 +169,13 @@ def calibrate(images, charuco, chessboard, square_mm, marker_mm, dictionary, out
                     dets.append(BoardDetection(name, (0, 0), np.zeros(0, int), np.zeros((0, 2)),
                                                reason=f"cannot read: {exc}"))
                     continue
-                dets.append(detect_board(g, spec, name=name))
+                deep = deep or g.dtype == np.uint16
+                dets.append(detect_board(g, spec, name=name, transfer=tf))
         readable = [d for d in dets if d.image_size != (0, 0)]
         if not readable:
             raise ImageError(f"none of the {len(images)} images could be read")
         res = run_calibration(readable, spec, n_dist=int(dist_coeffs), min_images=min_images,
-                              max_image_rms_px=max_image_rms, fix_aspect=fix_aspect)
+                              max_image_rms_px=max_image_rms, fix_aspect=fix_aspect, transfer=tf)
         unreadable = tuple((d.name, d.reason) for d in dets if d.image_size == (0, 0))
         cam = res.camera
         extra = dict(cam.extra)
@@ -145,13 +190,16 @@ def calibrate(images, charuco, chessboard, square_mm, marker_mm, dictionary, out
             cam = cam.with_pose(old.rvec, old.tvec_mm, old.pose_cov)
         res = replace(res, camera=cam, rejected=res.rejected + unreadable)
         _print_result(res, click.echo)
-        fio.write_camera(out, cam, force, inputs=images)
+        fio.write_camera(out, cam, force, inputs=inputs)
         click.echo(f"wrote {out}")
         if old is not None:
             click.echo("warning: pose kept from the old file: register again if the camera or its focus moved",
                        err=True)
+        if deep and transfer is None:
+            click.echo("warning: 16-bit images, transfer srgb written (the default): pass --transfer linear if "
+                       "the camera writes linear 16-bit data", err=True)
         if json_out:
-            fio.write_json(json_out, res.to_dict(), force, inputs=images)
+            fio.write_json(json_out, res.to_dict(), force, inputs=inputs)
             click.echo(f"wrote {json_out}")
 
     run_guarded(body)
@@ -171,9 +219,10 @@ def _png_with_dpi(buf: bytes, px_per_mm: float) -> bytes:
 
 @click.command(short_help="Write a printable calibration board image.")
 @board_options
-@click.option("--dpi", type=float, help="Print resolution, dots per inch.")
-@click.option("--px-per-mm", type=float, help="Print resolution, pixels per mm (instead of --dpi).")
-@click.option("--margin-mm", type=float, default=None, help="White margin around the squares [default: one square].")
+@click.option("--dpi", type=POSITIVE_FLOAT, help="Print resolution, dots per inch.")
+@click.option("--px-per-mm", type=POSITIVE_FLOAT, help="Print resolution, pixels per mm (instead of --dpi).")
+@click.option("--margin-mm", type=NON_NEGATIVE_FLOAT, default=None,
+              help="White margin around the squares [default: one square].")
 @click.option("--out", "-o", "out", required=True, type=click.Path(dir_okay=False), help="Image to write (PNG).")
 @force_option
 def board(charuco, chessboard, square_mm, marker_mm, dictionary, dpi, px_per_mm, margin_mm, out, force):

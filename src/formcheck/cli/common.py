@@ -4,9 +4,37 @@ from __future__ import annotations
 
 import click
 
-__all__ = ["parse_params", "print_result", "force_option"]
+__all__ = ["parse_params", "print_result", "force_option", "FiniteFloat", "POSITIVE_FLOAT", "NON_NEGATIVE_FLOAT"]
 
 force_option = click.option("--force", is_flag=True, help="Replace existing output files.")
+
+
+class FiniteFloat(click.ParamType):
+    """A finite number (never nan or inf), optionally above a minimum (``strict``: > minimum,
+    else >= minimum). click's FloatRange lets nan through; this does not."""
+
+    name = "number"
+
+    def __init__(self, minimum: float | None = None, strict: bool = True):
+        self.minimum, self.strict = minimum, strict
+
+    def convert(self, value, param, ctx):
+        import math
+
+        try:
+            x = float(value)
+        except (TypeError, ValueError):
+            self.fail(f"{value!r} is not a number", param, ctx)
+        if not math.isfinite(x):
+            self.fail(f"must be a finite number, got {value!r}", param, ctx)
+        m = self.minimum
+        if m is not None and (x <= m if self.strict else x < m):
+            self.fail(f"must be {'greater than' if self.strict else 'at least'} {m:g}, got {value!r}", param, ctx)
+        return x
+
+
+POSITIVE_FLOAT = FiniteFloat(0.0, strict=True)
+NON_NEGATIVE_FLOAT = FiniteFloat(0.0, strict=False)
 
 
 def parse_params(items) -> dict:
@@ -83,6 +111,12 @@ def print_result(result, echo=click.echo) -> None:
             u = (e.get("uncertainty") or {}).get("U_mm")
             echo(f"{key:<8} design {e['design_mm']:.1f} mm   deviation {_fmt(e['deviation_mm'])} ± {_fmt(u, '.2f')} mm"
                  f"   tolerance ±{e['tolerance']['upper_mm']:g} mm   {e['status']}")
+    for name, e in (rep.get("sides") or {}).items():
+        if e.get("edges_used"):
+            h = e.get("profile_height")
+            hs = "" if not h else (f"; profile height {h['measured_mm']:.1f} mm, deviation {_fmt(h['deviation_mm'])} ± "
+                                   f"{_fmt(h['uncertainty']['U_mm'], '.2f')} mm (+0/-2 mm: {h['status']}, not in the verdict)")
+            echo(f"side {name}: measured on the {' and '.join(e['edges_used'])}{hs}")
     for d in rep.get("diagonals", []):
         echo(f"diagonal {d['name']}: deviation {_fmt(d['deviation_mm'])} ± {_fmt(d['uncertainty']['U_mm'], '.2f')} mm")
     for o in rep.get("openings", []):

@@ -6,7 +6,7 @@ import sys
 
 import click
 
-from . import run_guarded
+from . import echo_out, run_guarded
 from .common import command_line, force_option, parse_params, print_result
 
 
@@ -52,30 +52,42 @@ def _run(cmd, image, design_path, camera_path, json_out, overlay_out, detector, 
     from ..tolerance import tolerances_from_dict
     from ..errors import ToleranceError
 
+    from ..schema import LIMITS
+
     inputs = [image, design_path, camera_path, tol_path, markers_path]
+    # every output is known to be writable before the run, and nothing is printed before they are written
     fio.check_outputs_distinct(json_out, overlay_out)
-    for out in (json_out, overlay_out):
-        if out:
-            fio.check_output(out, force, inputs)
+    if json_out:
+        fio.check_output(json_out, force, inputs)
+    if overlay_out:
+        fio.check_output(overlay_out, force, inputs, image=True)
     tol = None
     extra = {}
     if tol_path:
-        tol = tolerances_from_dict(fio.read_json(tol_path, "tolerance file", ToleranceError))
+        tol = tolerances_from_dict(fio.read_json(tol_path, "tolerance file", ToleranceError, LIMITS["tolerance_bytes"]))
         extra["tolerances"] = {"path": tol_path, "sha256": fio.sha256_file(tol_path)}
     result = run_inspect(image, design_path, camera_path, detector=detector, tolerances=tol,
                          markers=markers_path, camera_moves=not fixed_camera, detector_params=parse_params(params),
                          command=cmd, extra_hashes=extra)
-    if quiet:
-        click.echo(f"{result.verdict}")
-    else:
-        print_result(result)
+    files = []
     if json_out:
-        fio.write_json(json_out, result.to_dict(), force, inputs)
+        files.append((json_out, fio.json_bytes(result.to_dict())))
     if overlay_out:
         from ..overlay import draw_overlay
 
         colour = fio.read_image(image, grayscale=False)
-        fio.write_image(overlay_out, draw_overlay(colour, result), force, inputs)
+        files.append((overlay_out, fio.image_bytes(overlay_out, draw_overlay(colour, result))))
+    fio.write_files(files, force, inputs)  # the report and its overlay: both or neither
+    alive = [True]
+
+    def out(*a, **k):  # a closed stdout (| head -1) ends the printing, not the run: the files are written
+        if alive[0]:
+            alive[0] = echo_out(*a, **k)
+
+    if quiet:
+        out(f"{result.verdict}")
+    else:
+        print_result(result, out)
     if result.verdict == "inconclusive":
         click.echo(f"formcheck: inconclusive: {'; '.join(result.reasons) or 'see the report'}", err=True)
     return result.exit_code

@@ -5,7 +5,7 @@ from __future__ import annotations
 import click
 
 from . import run_guarded
-from .common import force_option
+from .common import NON_NEGATIVE_FLOAT, POSITIVE_FLOAT, force_option
 
 
 def _pair(text, name, cast=float):
@@ -61,25 +61,29 @@ def print_plan(plan, echo=click.echo) -> None:
 
 @click.command(short_help="Plan a camera setup: GSD, field of view, parallax, uncertainty.")
 @click.option("--resolution", required=True, metavar="WxH", help="Sensor resolution, pixels (e.g. 2592x1944).")
-@click.option("--pixel-um", type=float, help="Pixel pitch, µm (square pixels).")
+@click.option("--pixel-um", type=POSITIVE_FLOAT, help="Pixel pitch, µm (square pixels).")
 @click.option("--sensor-mm", metavar="WxH", help="Sensor active area, mm (instead of --pixel-um).")
-@click.option("--focal-mm", type=float, required=True, help="Lens focal length, mm.")
-@click.option("--height-mm", type=float, required=True, help="Camera centre above the table, mm.")
+@click.option("--focal-mm", type=POSITIVE_FLOAT, required=True, help="Lens focal length, mm.")
+@click.option("--height-mm", type=POSITIVE_FLOAT, required=True, help="Camera centre above the table, mm.")
 @click.option("--panel-mm", required=True, metavar="LxW", help="Panel outline, mm.")
-@click.option("--profile-height-mm", type=float, required=True, help="Profile (panel) height, mm.")
+@click.option("--profile-height-mm", type=NON_NEGATIVE_FLOAT, required=True, help="Profile (panel) height, mm.")
 @click.option("--pallet-mm", metavar="LxW", help="Pallet size, mm.")
-@click.option("--profile-width-mm", type=float, default=60.0, show_default=True, help="Width of a profile's top.")
-@click.option("--margin-mm", type=float, default=50.0, show_default=True, help="Free space wanted beyond the profiles.")
-@click.option("--edge-sigma-px", type=float, default=0.1, show_default=True, help="Edge point localisation σ, px.")
-@click.option("--point-spacing-px", type=float, default=5.0, show_default=True,
+@click.option("--profile-width-mm", type=NON_NEGATIVE_FLOAT, default=60.0, show_default=True,
+              help="Width of a profile's top.")
+@click.option("--margin-mm", type=NON_NEGATIVE_FLOAT, default=50.0, show_default=True,
+              help="Free space wanted beyond the profiles.")
+@click.option("--edge-sigma-px", type=POSITIVE_FLOAT, default=0.1, show_default=True,
+              help="Edge point localisation σ, px.")
+@click.option("--point-spacing-px", type=POSITIVE_FLOAT, default=5.0, show_default=True,
               help="Spacing of independent edge points along a side, px.")
-@click.option("--points-per-side", type=int, help="Edge points per side (instead of the spacing).")
-@click.option("--scale-rel-std", type=float, default=1e-4, show_default=True,
+@click.option("--points-per-side", type=click.IntRange(min=2), help="Edge points per side (instead of the spacing).")
+@click.option("--scale-rel-std", type=NON_NEGATIVE_FLOAT, default=1e-4, show_default=True,
               help="Relative scale σ of the table mapping after calibration and registration.")
-@click.option("--thickness-std-mm", type=float, default=1.0, show_default=True, help="Profile height σ, mm.")
-@click.option("--registration-mm", type=float, default=0.2, show_default=True,
+@click.option("--thickness-std-mm", type=NON_NEGATIVE_FLOAT, default=1.0, show_default=True,
+              help="Profile height σ, mm.")
+@click.option("--registration-mm", type=NON_NEGATIVE_FLOAT, default=0.2, show_default=True,
               help="σ of the table mapping's translation after registration, mm.")
-@click.option("--tolerance-mm", type=float, help="± tolerance of length/width, to compare U with.")
+@click.option("--tolerance-mm", type=POSITIVE_FLOAT, help="± tolerance of length/width, to compare U with.")
 @click.option("--json", "json_out", type=click.Path(dir_okay=False), help="Also write the plan as JSON.")
 @force_option
 def plan(resolution, pixel_um, sensor_mm, focal_mm, height_mm, panel_mm, profile_height_mm, pallet_mm,

@@ -42,7 +42,8 @@ def _print(res, camera_in, echo, markers=None):
 @click.option("--points", "points_path", type=click.Path(dir_okay=False),
               help="Surveyed points (CSV u_px,v_px,x_mm,y_mm,z_mm) instead of markers.")
 @click.option("--out", "-o", "out", required=True, type=click.Path(dir_okay=False), help="Camera file to write.")
-@click.option("--min-markers", type=int, default=2, show_default=True, help="Fewer markers found is an error.")
+@click.option("--min-markers", type=click.IntRange(min=2), default=2, show_default=True,
+              help="Fewer markers found is an error (at least 2: one marker gives an ambiguous pose).")
 @click.option("--json", "json_out", type=click.Path(dir_okay=False), help="Also write the result as JSON.")
 @force_option
 def register(image, camera_path, markers_path, points_path, out, min_markers, json_out, force):

@@ -11,13 +11,45 @@ from . import run_guarded
 from .common import force_option
 
 
+class _Range(click.ParamType):
+    """A finite number within [lo, hi] (``lo_open``: > lo). click's FloatRange lets nan through."""
+
+    name = "number"
+
+    def __init__(self, lo: float, hi: float, lo_open: bool = False):
+        self.lo, self.hi, self.lo_open = lo, hi, lo_open
+
+    def convert(self, value, param, ctx):
+        import math
+
+        try:
+            x = float(value)
+        except (TypeError, ValueError):
+            self.fail(f"{value!r} is not a number", param, ctx)
+        if not math.isfinite(x) or (x <= self.lo if self.lo_open else x < self.lo) or x > self.hi:
+            self.fail(f"must be a finite number {'>' if self.lo_open else '>='} {self.lo:g} and <= {self.hi:g}, "
+                      f"got {value!r}", param, ctx)
+        return x
+
+
+#: --name -> largest |value| of each comma-separated number (a scene beyond them is not a pallet)
+LIMITS = {"--offsets": 500.0, "--rotations": 10.0, "--placement": 5000.0, "--tilt": 45.0, "--distortion": 1.0,
+          "--opening": 100_000.0}
+
+
 def _floats(text, n, name):
+    import math
+
     try:
         vals = [float(x) for x in str(text).split(",")]
     except ValueError:
         raise click.BadParameter(f"{name}: expected {n} comma-separated numbers, got {text!r}") from None
     if len(vals) != n:
         raise click.BadParameter(f"{name}: expected {n} comma-separated numbers, got {len(vals)}")
+    lim = LIMITS.get(name)
+    if not all(math.isfinite(v) for v in vals) or (lim is not None and any(abs(v) > lim for v in vals)):
+        raise click.BadParameter(f"{name}: expected {n} finite numbers"
+                                 + (f" within ±{lim:g}" if lim is not None else "") + f", got {text!r}")
     return tuple(vals)
 
 
@@ -35,30 +67,37 @@ def write_scene(scene, outdir, force: bool, image_format: str = "png", name: str
     """Write image, camera file, design file, truth (and markers file) into ``outdir``; returns the paths."""
     from .. import io as fio
 
+    paths = scene_paths(outdir, force, image_format, name, markers is not None)
+    if image_format in ("jpg", "jpeg"):
+        import cv2
+
+        ok, buf = cv2.imencode(".jpg", scene.image, [cv2.IMWRITE_JPEG_QUALITY, scene.jpeg_quality or 92])
+        img = buf.tobytes()
+    else:
+        img = fio.image_bytes(paths["image"], scene.image)
+    files = [(paths["image"], img), (paths["camera"], fio.camera_to_yaml_text(scene.camera).encode("utf-8")),
+             (paths["design"], fio.json_bytes(scene.design.to_dict())), (paths["truth"], fio.json_bytes(scene.truth))]
+    if markers is not None:
+        files.append((paths["markers"], fio.json_bytes(markers.to_dict())))
+    fio.write_files(files, force)  # a scene is written whole or not at all
+    return paths
+
+
+def scene_paths(outdir, force: bool, image_format: str = "png", name: str = "scene", markers: bool = False) -> dict:
+    """The files of a scene in ``outdir``, each checked to be writable (before the scene is made)."""
+    from .. import io as fio
+
     out = Path(outdir)
     if out.exists() and not out.is_dir():
         from ..errors import OutputExistsError
 
         raise OutputExistsError(f"output path is a file, not a folder: {out}")
-    out.mkdir(parents=True, exist_ok=True)
     paths = {"image": out / f"{name}.{image_format}", "camera": out / "camera.yaml", "design": out / "design.json",
              "truth": out / "truth.json"}
-    if markers is not None:
+    if markers:
         paths["markers"] = out / "markers.json"
     for p in paths.values():
         fio.check_output(p, force)
-    if image_format in ("jpg", "jpeg"):
-        import cv2
-
-        ok, buf = cv2.imencode(".jpg", scene.image, [cv2.IMWRITE_JPEG_QUALITY, scene.jpeg_quality or 92])
-        fio.write_bytes(paths["image"], buf.tobytes(), force)
-    else:
-        fio.write_image(paths["image"], scene.image, force)
-    fio.write_camera(paths["camera"], scene.camera, force)
-    fio.write_json(paths["design"], scene.design.to_dict(), force)
-    fio.write_json(paths["truth"], scene.truth, force)
-    if markers is not None:
-        fio.write_json(paths["markers"], markers.to_dict(), force)
     return paths
 
 
@@ -86,9 +125,10 @@ def build_scene(width, height, thickness, offsets, rotations, placement, camera_
 
 @click.command("synth")
 @click.argument("outdir", type=click.Path(file_okay=False))
-@click.option("--width", default=3000.0, show_default=True, help="Panel width (x), mm.")
-@click.option("--height", default=1500.0, show_default=True, help="Panel height (y), mm.")
-@click.option("--thickness", default=200.0, show_default=True, help="Panel thickness = profile height, mm.")
+@click.option("--width", type=_Range(100, 20_000), default=3000.0, show_default=True, help="Panel width (x), mm.")
+@click.option("--height", type=_Range(100, 20_000), default=1500.0, show_default=True, help="Panel height (y), mm.")
+@click.option("--thickness", type=_Range(0, 2000, lo_open=True), default=200.0, show_default=True,
+              help="Panel thickness = profile height, mm.")
 @click.option("--offsets", default="0,0,0,0", show_default=True,
               help="Outward offset of the top,right,bottom,left sides, mm.")
 @click.option("--rotations", default="0,0,0,0", show_default=True,
@@ -96,18 +136,20 @@ def build_scene(width, height, thickness, offsets, rotations, placement, camera_
 @click.option("--placement", default="0,0,0", show_default=True, help="Panel shift dx,dy (mm) and rotation (deg) on the table.")
 @click.option("--opening", "openings", multiple=True, metavar="X,Y,W,H",
               help="A designed opening (box-out): top-left x,y and size w,h in mm. Repeatable.")
-@click.option("--camera-height", default=4500.0, show_default=True, help="Camera centre above the table, mm.")
+@click.option("--camera-height", type=_Range(0, 50_000, lo_open=True), default=4500.0, show_default=True,
+              help="Camera centre above the table, mm.")
 @click.option("--image-size", default="2592x1944", show_default=True, help="WIDTHxHEIGHT, pixels.")
 @click.option("--distortion", default="0,0,0,0,0", show_default=True, help="OpenCV k1,k2,p1,p2,k3.")
 @click.option("--tilt", default="0,0", show_default=True, help="Camera tilt off nadir about x,y, degrees.")
 @click.option("--kind", type=click.Choice(["ideal", "realistic"]), default="ideal", show_default=True,
               help="ideal: clean table; realistic: texture, stains, plotter lines, rebar, magnets, shadows, noise, JPEG.")
-@click.option("--profile-width", default=60.0, show_default=True, help="Width of the profiles' top face, mm.")
-@click.option("--noise", default=0.0, show_default=True, help="Extra Gaussian noise (grey levels, σ).")
-@click.option("--blur", default=0.6, show_default=True, help="Optical blur σ, pixels.")
-@click.option("--seed", default=0, show_default=True, help="Random seed.")
+@click.option("--profile-width", type=_Range(1, 1000), default=60.0, show_default=True,
+              help="Width of the profiles' top face, mm.")
+@click.option("--noise", type=_Range(0, 100), default=0.0, show_default=True, help="Extra Gaussian noise (grey levels, σ).")
+@click.option("--blur", type=_Range(0, 20), default=0.6, show_default=True, help="Optical blur σ, pixels.")
+@click.option("--seed", type=click.IntRange(0, 2**32 - 1), default=0, show_default=True, help="Random seed.")
 @click.option("--format", "image_format", type=click.Choice(["png", "jpg"]), default="png", show_default=True)
-@click.option("--markers", "marker_mm", default=0.0, show_default=True,
+@click.option("--markers", "marker_mm", type=_Range(0, 1000), default=0.0, show_default=True,
               help="Put ArUco markers of this size (mm) on the table around the panel and write markers.json (0: none).")
 @force_option
 def synth(outdir, width, height, thickness, offsets, rotations, placement, openings, camera_height, image_size,
@@ -124,17 +166,22 @@ def synth(outdir, width, height, thickness, offsets, rotations, placement, openi
     pl = _floats(placement, len(placement.split(",")), "--placement")
     if len(pl) not in (2, 3):
         raise click.BadParameter("--placement: dx,dy or dx,dy,deg")
+    offs, rots, tl, size = (_floats(offsets, 4, "--offsets"), _floats(rotations, 4, "--rotations"),
+                            _floats(tilt, 2, "--tilt"), _size(image_size))
+    if camera_height <= thickness:
+        raise click.BadParameter(f"--camera-height ({camera_height:g} mm) must be above the panel's top "
+                                 f"(--thickness {thickness:g} mm)")
 
     def run():
+        scene_paths(outdir, force, image_format, markers=marker_mm > 0)  # refuse before rendering
         markers = None
         if marker_mm > 0:
             from ..markers import markers_around
 
             m = 3 * marker_mm + profile_width
             markers = markers_around((-m, -m, width + m, height + m), marker_mm, per_side=1)
-        scene = build_scene(width, height, thickness, _floats(offsets, 4, "--offsets"),
-                            _floats(rotations, 4, "--rotations"), pl, camera_height, _size(image_size), dist,
-                            _floats(tilt, 2, "--tilt"), kind, seed, noise, blur, profile_width, ops, markers=markers)
+        scene = build_scene(width, height, thickness, offs, rots, pl, camera_height, size, dist, tl, kind, seed, noise,
+                            blur, profile_width, ops, markers=markers)
         paths = write_scene(scene, outdir, force, image_format, markers=markers)
         for k, p in paths.items():
             click.echo(f"{k:<7} {p}")

@@ -16,10 +16,10 @@ from .common import force_option
               help="Folder for results.csv and results.json.")
 @click.option("--detector", type=click.Choice(["guided", "harris", "both"]), default="both", show_default=True)
 @click.option("--scene", type=click.Choice(["ideal", "realistic"]), default="ideal", show_default=True)
-@click.option("--subset", type=int, default=None, help="Run N cases drawn (seeded) from the 2401.")
+@click.option("--subset", type=click.IntRange(min=1), default=None, help="Run N cases drawn (seeded) from the 2401.")
 @click.option("--image-size", default="2592x1944", show_default=True, help="WIDTHxHEIGHT of the scenes, pixels.")
-@click.option("--jobs", type=int, default=None, help="Worker processes (default: all cores).")
-@click.option("--seed", default=0, show_default=True)
+@click.option("--jobs", type=click.IntRange(1, 256), default=None, help="Worker processes (default: all cores).")
+@click.option("--seed", type=click.IntRange(0, 2**32 - 1), default=0, show_default=True)
 @force_option
 def validate(outdir, detector, scene, subset, image_size, jobs, seed, force):
     """Run the paper's quantitative protocol and print Table 1 beside the paper's.
@@ -73,16 +73,16 @@ def validate(outdir, detector, scene, subset, image_size, jobs, seed, force):
                         bar.update(1)
         elapsed = time.perf_counter() - t0
         summary = summarize(rows)
-        click.echo(table_text(summary))
-        click.echo(f"\n{len(tasks)} scenes, {elapsed:.0f} s on {n_jobs} process(es)")
         buf = _io.StringIO()
         w = csv.DictWriter(buf, fieldnames=sorted({k for r in rows for k in r}))
         w.writeheader()
         w.writerows(rows)
-        fio.write_text(csv_path, buf.getvalue(), force)
-        fio.write_json(json_path, {"spec": {**spec.__dict__, "image_size": list(spec.image_size)},
-                                   "cases": len(tasks), "elapsed_s": elapsed, "jobs": n_jobs, "summary": summary},
-                       force)
+        summary_json = fio.json_bytes({"spec": {**spec.__dict__, "image_size": list(spec.image_size)},
+                                       "cases": len(tasks), "elapsed_s": elapsed, "jobs": n_jobs, "summary": summary})
+        fio.write_files([(csv_path, buf.getvalue().encode("utf-8")), (json_path, summary_json)], force)  # first:
+        # the results are kept even when stdout is closed before the table is printed
+        click.echo(table_text(summary))
+        click.echo(f"\n{len(tasks)} scenes, {elapsed:.0f} s on {n_jobs} process(es)")
         click.echo(f"results {csv_path} {json_path}")
         return 0
 

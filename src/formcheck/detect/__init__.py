@@ -20,7 +20,8 @@ import numpy as np
 
 from ..deviation import line_intersection
 
-__all__ = ["SideStats", "ContourMeasurement", "Detection", "DETECTORS", "get_detector", "lines_to_corners"]
+__all__ = ["SideStats", "ContourMeasurement", "Detection", "DETECTORS", "get_detector", "lines_to_corners",
+           "PARAM_RANGES", "check_detector_params"]
 
 
 @dataclass(frozen=True)
@@ -153,6 +154,128 @@ def detector_param_names(name: str) -> list[str]:
         return [f.name for f in dataclasses.fields(params)]
     sig = inspect.signature(fn)
     return [n for n, prm in sig.parameters.items() if prm.kind is inspect.Parameter.KEYWORD_ONLY]
+
+
+@dataclass(frozen=True)
+class ParamRange:
+    """The values a detector parameter may take (checked before a run: ``docs/detector.md``).
+
+    ``lo``/``hi`` bound a number (``lo_open``/``hi_open``: the bound itself excluded);
+    ``integer``: a whole number; ``choices``: one of these values; ``nullable``: None allowed.
+    Upper bounds keep the run's time and memory bounded (a wider search costs more).
+    """
+
+    lo: float | None = None
+    hi: float | None = None
+    lo_open: bool = False
+    hi_open: bool = False
+    integer: bool = False
+    choices: tuple = ()
+    nullable: bool = False
+
+    def describe(self) -> str:
+        if self.choices:
+            return "one of " + ", ".join(str(c) for c in self.choices)
+        what = "a whole number" if self.integer else "a finite number"
+        parts = []
+        if self.lo is not None:
+            parts.append(f"{'>' if self.lo_open else '>='} {self.lo:g}")
+        if self.hi is not None:
+            parts.append(f"{'<' if self.hi_open else '<='} {self.hi:g}")
+        return f"{what} {' and '.join(parts)}".strip() + (" (or none)" if self.nullable else "")
+
+    def ok(self, v) -> bool:
+        import math
+        import numbers
+
+        if v is None:
+            return self.nullable
+        if self.choices:
+            return any(v == c and type(v) is type(c) for c in self.choices)
+        if isinstance(v, bool) or not isinstance(v, numbers.Real):
+            return False
+        if self.integer and not isinstance(v, numbers.Integral):
+            return False
+        f = float(v) if abs(v) < 1e308 else math.inf
+        if not math.isfinite(f):
+            return False
+        if self.lo is not None and (f <= self.lo if self.lo_open else f < self.lo):
+            return False
+        if self.hi is not None and (f >= self.hi if self.hi_open else f > self.hi):
+            return False
+        return True
+
+
+_R = ParamRange
+#: detector -> parameter -> allowed values. Parameters a detector has that are not listed here are
+#: checked by the detector only.
+PARAM_RANGES = {
+    "guided": {
+        "polarity": _R(choices=("auto", "rising", "falling")),
+        "coarse_search_mm": _R(0, 400, lo_open=True),
+        "max_angle_deg": _R(0, 15, lo_open=True),
+        "strip_mm": _R(1, 200),
+        "min_contrast": _R(0, 255, lo_open=True),
+        "min_profile_width_mm": _R(1, 1000),
+        "max_profile_width_mm": _R(1, 1000),
+        "ambiguity": _R(0, 1, lo_open=True),
+        "fine_halfwidth_mm": _R(0, 100, lo_open=True, nullable=True),
+        "end_margin_mm": _R(0, 1000),
+        "min_fraction_seen": _R(0, 1, lo_open=True),
+        "min_points": _R(3, 100_000, integer=True),
+        "corner_reach": _R(0, 1),
+        "max_rms_px": _R(0, 100, lo_open=True),
+        "systematic_px": _R(0, 10),
+        "edge_on_px": _R(0, 1000),
+        "edge_on_bias_px": _R(0, 10),
+        "max_step_mm": _R(0, 1000, lo_open=True),
+    },
+    "harris": {
+        "block_size": _R(2, 31, integer=True),
+        "ksize": _R(choices=(1, 3, 5, 7)),
+        "k": _R(0, 0.25, lo_open=True),
+        "rel_threshold": _R(0, 1, lo_open=True, hi_open=True),
+        "nms_radius_px": _R(1, 100, integer=True),
+        "subpix_window_px": _R(1, 50, integer=True),
+        "search_radius_px": _R(0, 500, lo_open=True),
+        "corner_sigma_px": _R(0, 100, lo_open=True),
+        "clahe": _R(choices=(True, False)),
+        "roi_margin_px": _R(0, 2000),
+    },
+}
+
+
+def check_detector_params(name: str, params) -> dict:
+    """Check a detector's parameters (names and ranges, :data:`PARAM_RANGES`) before it runs.
+
+    Returns the parameters as a dict. Raises :class:`~formcheck.errors.InputError` naming the
+    first bad one and what it may be.
+    """
+    from collections.abc import Mapping
+
+    from ..errors import InputError
+
+    if params is None:
+        return {}
+    if not isinstance(params, Mapping):
+        raise InputError(f"detector_params must be a dict of parameter names to values, got {type(params).__name__}")
+    params = dict(params)
+    known = detector_param_names(name)
+    unknown = sorted(str(k) for k in params if k not in known)
+    if unknown:
+        raise InputError(f"bad detector parameter for {name}: {', '.join(unknown)} (known: {', '.join(known)})")
+    ranges = PARAM_RANGES.get(name, {})
+    for k, v in params.items():
+        r = ranges.get(k)
+        if r is not None and not r.ok(v):
+            shown = repr(v) if isinstance(v, str) else str(v)
+            raise InputError(f"detector parameter {k} must be {r.describe()}, got {shown[:40]}")
+    if name == "guided" and {"min_profile_width_mm", "max_profile_width_mm"} <= set(known):
+        lo = params.get("min_profile_width_mm")
+        hi = params.get("max_profile_width_mm")
+        if lo is not None and hi is not None and lo > hi:
+            raise InputError("detector parameters: min_profile_width_mm must not exceed max_profile_width_mm")
+    return params
 
 
 def get_detector(name: str):

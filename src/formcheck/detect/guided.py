@@ -33,16 +33,19 @@ How it works (``docs/detector.md`` explains the choices):
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import time
+from dataclasses import dataclass, field
 
 import cv2
 import numpy as np
 
 from ..camera import Camera
 from ..design import Contour, Design, contour_sides
-from ..deviation import deviation_vector
 from ..project import edge_height_mm, to_3d
-from . import ContourMeasurement, Detection, SideStats, lines_to_corners
+from ..transfer import Transfer, linearize, resolve
+from . import ContourMeasurement, Detection, SideStats
+from .section import ROLE_NAMES, Band, Line, Section, choose, coarse_step_mm, face_geometry, gather, learn_width, \
+    sample_side, size_adjustments, with_outer_proposals
 
 __all__ = ["detect", "GuidedParams"]
 
@@ -54,15 +57,21 @@ class GuidedParams:
     Attributes
     ----------
     polarity : str
-        ``"auto"``, ``"rising"`` (formwork brighter than the concrete side) or ``"falling"``.
+        ``"auto"`` (each side's edges are identified with either sign), ``"rising"`` (the profile
+        tops brighter than what lies inward of them) or ``"falling"``.
     coarse_search_mm : float
         Half-width of the coarse search band around each predicted side.
     max_angle_deg : float
         Largest rotation of a side searched for.
     strip_mm : float
-        Width beyond an edge that must look like the profile's top face.
+        Width beyond an inner top edge that must hold the profile top's level.
     min_contrast : float
-        Smallest edge step accepted, grey levels.
+        Smallest edge step that counts, as a step of log linear light (0.05: 5 % of the light).
+    min_profile_width_mm, max_profile_width_mm : float
+        Range searched for the profile width when the design gives none.
+    ambiguity : float
+        A side whose runner-up explanation scores at least this fraction of the best one, more
+        than a few millimetres away, is ambiguous: not measured.
     fine_halfwidth_mm : float or None
         Half-width of the fine window; None: from the coarse step.
     end_margin_mm : float
@@ -92,14 +101,17 @@ class GuidedParams:
     coarse_search_mm: float = 80.0
     max_angle_deg: float = 2.5
     strip_mm: float = 15.0
-    min_contrast: float = 12.0
+    min_contrast: float = 0.05
+    min_profile_width_mm: float = 20.0
+    max_profile_width_mm: float = 150.0
+    ambiguity: float = 0.85
     fine_halfwidth_mm: float | None = None
     end_margin_mm: float = 20.0
     min_fraction_seen: float = 0.4
     min_points: int = 30
     corner_reach: float = 0.12
     max_rms_px: float = 0.75
-    systematic_px: float = 0.01
+    systematic_px: float = 0.08
     edge_on_px: float = 6.0
     edge_on_bias_px: float = 0.4
     max_step_mm: float = 1.0
@@ -119,205 +131,15 @@ class GuidedParams:
                     raise InputError(f"detector parameter {f.name} must be a finite number >= 0, got {v!r}")
 
 
-@dataclass(frozen=True)
-class _Band:
-    start: np.ndarray  # (2,) table mm
-    d: np.ndarray  # (2,) unit direction along the side
-    m: np.ndarray  # (2,) unit normal toward the formwork
-    length: float
-
-
-def _bands(contour: Contour) -> list[_Band]:
+def _bands(contour: Contour) -> list[Band]:
     c, d, n = contour_sides(contour.corners_mm)
     m = -n if contour.is_opening else n
     L = contour.side_lengths_mm
-    return [_Band(c[i], d[i], m[i], float(L[i])) for i in range(4)]
+    return [Band(c[i], d[i], m[i], float(L[i])) for i in range(4)]
 
 
-def _sample(gray: np.ndarray, px_x: np.ndarray, px_y: np.ndarray) -> np.ndarray:
-    """Bilinear samples of ``gray`` at float pixel positions (same shapes), NaN outside.
-
-    Samples straight from the uint8 image (no float copy of the region): the rounding to whole
-    grey levels is irrelevant to the coarse search, which is all this serves.
-    """
-    H, W = gray.shape
-    s = cv2.remap(gray, px_x.astype(np.float32), px_y.astype(np.float32), cv2.INTER_LINEAR,
-                  borderMode=cv2.BORDER_REPLICATE).astype(np.float32)
-    inside = (px_x >= 0) & (px_x <= W - 1) & (px_y >= 0) & (px_y <= H - 1)
-    s[~inside] = np.nan
-    return s
-
-
-def _band_pixels(camera: Camera, band: _Band, z: float, u, v, node_mm: float = 20.0):
-    """Pixel positions of the band grid, shape (len(v), len(u)) each.
-
-    Exact projections on every column at v nodes ``node_mm`` apart, linear in between: over
-    20 mm the projection (distortion included) departs from linear by far less than 0.05 px,
-    which the coarse search, sampling every 1.5 mm, cannot see.
-    """
-    n_nodes = max(2, int(np.ceil((v[-1] - v[0]) / node_mm)) + 1)
-    vn = np.linspace(v[0], v[-1], n_nodes)
-    U, VN = np.meshgrid(u, vn)
-    pts = band.start + U.ravel()[:, None] * band.d + VN.ravel()[:, None] * band.m
-    px = camera.project(to_3d(pts, z)).reshape(n_nodes, len(u) * 2)
-    # linear interpolation between nodes as one small matrix product
-    pos = np.interp(v, vn, np.arange(n_nodes))
-    i0 = np.clip(np.floor(pos).astype(int), 0, n_nodes - 2)
-    f = pos - i0
-    M = np.zeros((len(v), n_nodes))
-    M[np.arange(len(v)), i0] = 1 - f
-    M[np.arange(len(v)), i0 + 1] += f
-    out = (M @ px).reshape(len(v), len(u), 2)
-    return out[..., 0], out[..., 1]
-
-
-def _profile_along(B: np.ndarray, row: float, slope_rows: np.ndarray, offs: np.ndarray) -> np.ndarray:
-    """Median over columns of B along a line (row + offs + slope_rows[k], nearest row) for each
-    offset, shape (len(offs),); NaN where the line leaves the band. For the profile test only,
-    which needs the coarse step's accuracy, not a fraction of it."""
-    Nr0, Nu = B.shape
-    idx = np.rint(row + offs[:, None] + slope_rows[None, :]).astype(int)
-    if idx.min() < 0 or idx.max() >= Nr0:
-        return np.full(len(offs), np.nan)
-    return np.median(B[idx, np.arange(Nu)[None, :]], axis=1)
-
-
-@dataclass(frozen=True)
-class _Coarse:
-    v0: float  # edge offset at the band's u_c, mm
-    slope: float  # tan(angle)
-    u_c: float
-    support: float  # fraction of columns on the line
-    step: float  # grey-level step across the edge
-
-
-def _coarse_step_mm(gsd: float) -> float:
-    """Sampling step across a coarse band: about a pixel, never under 1.5 mm (the fine stage refines)."""
-    return max(1.5, 0.9 * gsd)
-
-
-def _column_peaks(G: np.ndarray, thr: float, k: int = 6):
-    """Up to k local maxima per column of G above thr: (row (float, parabola-refined), col, value)."""
-    Gm, G0, Gp = G[:-2], G[1:-1], G[2:]
-    cand = np.where((G0 > Gm) & (G0 >= Gp) & (G0 > thr), G0, -np.inf)
-    k = min(k, cand.shape[0])
-    # rows of the k largest per column (partitioned along contiguous memory: transposed)
-    top = np.argpartition(-np.ascontiguousarray(cand.T), k - 1, axis=1)[:, :k].T  # (k, Nu)
-    c = np.broadcast_to(np.arange(cand.shape[1]), top.shape)
-    val = cand[top, c]
-    keep = np.isfinite(val)
-    r, c, val = top[keep], c[keep], val[keep]
-    if len(r) == 0:
-        return np.zeros(0), np.zeros(0, int), np.zeros(0)
-    a, b, cc = Gm[r, c], G0[r, c], Gp[r, c]
-    den = a - 2 * b + cc
-    off = np.where(den < 0, 0.5 * (a - cc) / np.where(den < 0, den, -1), 0.0)
-    return r + 1 + np.clip(off, -0.5, 0.5), c, val
-
-
-def _coarse_side(gray, camera, band: _Band, z, gsd, p: GuidedParams, P: float | None = None):
-    """Coarse candidate line of one side for each polarity: {+1: _Coarse or None, -1: ...}.
-
-    ``P``: the parallax of the face below the edge (:func:`_face_geometry`), None when hidden.
-    """
-    V = p.coarse_search_mm
-    dv = _coarse_step_mm(gsd)
-    margin = min(V, 0.25 * band.length)
-    Nu = int(np.clip((band.length - 2 * margin) / 20.0, 20, 64))
-    u = np.linspace(margin, band.length - margin, Nu)
-    pad = p.strip_mm + 5
-    v = np.arange(-V - pad, V + pad + dv / 2, dv)
-    px, py = _band_pixels(camera, band, z, u, v)
-    B = _sample(gray, px, py)
-    if np.all(np.isnan(B)):
-        return {1: None, -1: None}  # the band lies outside the image
-    nan = np.isnan(B)
-    if nan.any():
-        B = np.where(nan, np.nanmedian(B), B)
-    B = B.astype(np.float64)
-    G = np.diff(B, axis=0)  # grey levels per dv, located at v[:-1] + dv/2
-    u_c = float(np.mean(u))
-    du_range = max(u[-1] - u[0], 1.0)
-    ang_step = np.degrees(np.arctan(3.0 * dv / du_range))  # a line may be off by 1.5 dv at the ends
-    angles = np.arange(-p.max_angle_deg, p.max_angle_deg + ang_step / 2, ang_step)
-    slopes = np.tan(np.radians(angles))
-    strip_rows = int(round(p.strip_mm / dv))
-    gap = int(np.ceil(3.0 / dv))
-    offs = np.arange(-strip_rows - 1, strip_rows + 2, dtype=float)
-    out = {}
-    for s in (1, -1):
-        rr, cc, val = _column_peaks(s * G, 0.25 * p.min_contrast * min(1.0, dv / max(gsd, 1e-9)))
-        out[s] = None
-        if len(rr) < 0.3 * Nu:
-            continue
-        v_pt = v[0] + dv / 2 + rr * dv
-        uu = u[cc] - u_c
-        # Hough vote: offset at u_c for every angle
-        off = v_pt[None, :] - uu[None, :] * slopes[:, None]  # (n_ang, n_pts)
-        bins = np.floor((off + V) / dv).astype(int)
-        okb = (bins >= 0) & (bins < int(2 * V / dv) + 1)
-        nb = int(2 * V / dv) + 2
-        ja = np.repeat(np.arange(len(slopes))[:, None], len(rr), axis=1)
-        acc = np.bincount((ja[okb] * nb + bins[okb]), minlength=len(slopes) * nb).reshape(len(slopes), nb).astype(float)
-        acc = acc[:, :-2] + acc[:, 1:-1] + acc[:, 2:]  # the angle step lets a line spread over three bins
-        passing = []
-        top_votes = None
-        for _ in range(5):
-            j, b = np.unravel_index(int(np.argmax(acc)), acc.shape)
-            votes = acc[j, b]
-            top_votes = votes if top_votes is None else top_votes
-            if votes < max(p.min_fraction_seen * 0.8 * Nu, 0.5 * top_votes):
-                break
-            v0 = -V + (b + 1.5) * dv
-            # refine with the points near this line
-            near = np.abs(v_pt - (v0 + uu * slopes[j])) < 2.5 * dv
-            if near.sum() >= 3 and np.ptp(uu[near]) > 0:
-                (v0r, sl), _ = _wls_line(uu[near], v_pt[near], np.ones(int(near.sum())))
-            else:
-                v0r, sl = v0, slopes[j]
-            lo = max(0, b - gap - 1)
-            acc[:, lo:b + gap + 2] = -1
-            # profile test: beyond the edge, the profile's top face for strip_mm; judged on the
-            # columns that support the line (an occluder over the rest must not decide it)
-            row = (v0r - v[0]) / dv
-            cols = np.unique(cc[near]) if near.sum() >= 3 else np.arange(Nu)
-            prof = _profile_along(B[:, cols], row, (u[cols] - u_c) * sl / dv, offs)
-            if np.any(np.isnan(prof)):
-                continue
-            inner = prof[: strip_rows + 1 - gap]
-            outer = prof[strip_rows + 1 + gap:]
-            lvl_in = float(np.sort(inner)[len(inner) // 2])
-            o_sorted = np.sort(s * outer)  # ascending in the step's direction
-            step = float(o_sorted[len(o_sorted) // 2]) - s * lvl_in
-            worst = float(o_sorted[len(o_sorted) // 10]) - s * lvl_in
-            if step >= p.min_contrast and worst >= 0.6 * step:
-                passing.append(_Coarse(float(v0r), float(sl), u_c, float(votes / Nu), step))
-        if P is not None and len(passing) > 1 and abs(P) > 2 * max(4.0, 3.0 * dv):
-            # a visible inner face whose bottom edge steps the same way as its top edge: the
-            # candidate lying the predicted parallax inward of another is that bottom edge
-            tol = max(4.0, 3.0 * dv, 0.15 * abs(P))
-
-            def is_bottom_of(c, o):
-                if abs((c.v0 - o.v0) - P) >= tol or o.step * o.support < 0.7 * c.step * c.support:
-                    return False
-                # between a face's bottom and top edges the level never steps back; between a
-                # profile's inner edge and anything beyond the profile it does (the outer edge)
-                n = int((o.v0 - c.v0 - 6.0) / dv)
-                if n < 2:
-                    return False
-                offs = 3.0 / dv + np.arange(n, dtype=float)
-                prof = _profile_along(B, (c.v0 - v[0]) / dv, (u - u_c) * c.slope / dv, offs)
-                if np.any(np.isnan(prof)):
-                    return False
-                return bool(np.min(s * (prof - np.median(prof[:3]))) > -0.5 * c.step)
-
-            passing = [c for c in passing if not any(is_bottom_of(c, o) for o in passing if o is not c)]
-        # the formwork edge is long and strongly contrasted: score support x step
-        out[s] = max(passing, key=lambda c: c.support * c.step) if passing else None
-    return out
-
-
-def _fine_side(gray, camera, band: _Band, z, gsd, coarse: _Coarse, s: int, p: GuidedParams):
+def _fine_side(gray, tr: Transfer, camera, band: Band, z, gsd, coarse: Line, s: int, p: GuidedParams,
+               halfwidth_mm: float | None = None):
     """Sub-pixel edge points along one side: u (mm), v (mm) and the mask of columns that have one.
 
     The image is smoothed (Gaussian, σ = 0.7 px) and differentiated in the pixel domain; the
@@ -325,7 +147,7 @@ def _fine_side(gray, camera, band: _Band, z, gsd, coarse: _Coarse, s: int, p: Gu
     around the coarse line, and its peak is refined by a parabola through the log of the three
     samples around it (exact for a Gaussian-blurred step).
     """
-    h = p.fine_halfwidth_mm or max(3.0, 2.5 * _coarse_step_mm(gsd) + 1.0)
+    h = halfwidth_mm or p.fine_halfwidth_mm or max(3.0, 2.5 * coarse_step_mm(gsd) + 1.0)
     du = max(3.0 * gsd, 0.5)  # a profile every third pixel: neighbours share the blur anyway
     n_u = int(np.clip((band.length - 2 * p.end_margin_mm) / du, 10, 6000))
     u = np.linspace(p.end_margin_mm, band.length - p.end_margin_mm, n_u)
@@ -345,7 +167,7 @@ def _fine_side(gray, camera, band: _Band, z, gsd, coarse: _Coarse, s: int, p: Gu
     pix = pe[0].astype(np.float32)[:, None, :] * (1 - w) + pe[1].astype(np.float32)[:, None, :] * w  # (n_u, n_v, 2)
     nrm = pe[1] - pe[0]
     nrm /= np.linalg.norm(nrm, axis=1, keepdims=True)
-    gx, gy, ok_px = _sample_gradient(gray, pix[..., 0], pix[..., 1])
+    gx, gy, ok_px = _sample_gradient(gray, tr, pix[..., 0], pix[..., 1])
     g = s * (gx * nrm[:, None, 0] + gy * nrm[:, None, 1])  # grey levels per px, toward the formwork
     good_col = np.all(ok_px, axis=1)
     g = np.nan_to_num(g)
@@ -364,14 +186,15 @@ def _fine_side(gray, camera, band: _Band, z, gsd, coarse: _Coarse, s: int, p: Gu
                        np.where(den < 0, 0.5 * (gm - gp) / np.where(den < 0, den, -1), 0.0))
     off = np.clip(off, -0.5, 0.5)
     t_edge = t[0] + (kk + off) * (t[1] - t[0])
-    # contrast gate: a real step of the expected sign (peak gradient of a blurred step ~ step / 3 px)
+    # contrast gate: a real step of the expected sign, not much weaker than along the rest of the side
     med = np.median(gmax[good_col & interior]) if np.any(good_col & interior) else 0.0
-    ok = good_col & interior & (gmax >= max(p.min_contrast / 6.0, 0.35 * med))
+    ok = good_col & interior & (gmax > 0) & (gmax >= 0.35 * med)
     return u, vc + t_edge, ok
 
 
-def _sample_gradient(gray, px_x, px_y, sigma_px: float = 0.7):
-    """Image gradient (per pixel) of the Gaussian-smoothed image, sampled (bicubic) at float positions."""
+def _sample_gradient(gray, tr: Transfer, px_x, px_y, sigma_px: float = 0.7):
+    """Gradient (per pixel) of the Gaussian-smoothed image in linear light, sampled (bicubic) at
+    float positions: the crop is linearised with the camera's transfer curve first."""
     H, W = gray.shape
     pad = int(np.ceil(3 * sigma_px)) + 3
     x0 = int(max(0, np.floor(px_x.min()) - pad))
@@ -382,7 +205,7 @@ def _sample_gradient(gray, px_x, px_y, sigma_px: float = 0.7):
     if x1 - x0 < 3 or y1 - y0 < 3:
         z = np.zeros(px_x.shape, np.float32)
         return z, z, np.zeros(px_x.shape, bool)
-    crop = gray[y0:y1, x0:x1].astype(np.float32)
+    crop = linearize(gray[y0:y1, x0:x1], tr)
     sm = cv2.GaussianBlur(crop, (0, 0), sigma_px)
     gx = cv2.Sobel(sm, cv2.CV_32F, 1, 0, ksize=1, scale=0.5)  # central difference
     gy = cv2.Sobel(sm, cv2.CV_32F, 0, 1, ksize=1, scale=0.5)
@@ -507,8 +330,9 @@ def detect(gray: np.ndarray, camera: Camera, design: Design, **params) -> Detect
 
     Parameters
     ----------
-    gray : ndarray, shape (H, W), uint8
-        The original image (not undistorted: the camera model handles distortion).
+    gray : ndarray, shape (H, W), uint8 or uint16
+        The original image (not undistorted: the camera model handles distortion), encoded
+        with the camera's transfer curve (``camera.transfer``; sRGB for 8-bit by default).
     camera : Camera
         Posed camera for this image.
     design : Design
@@ -519,199 +343,291 @@ def detect(gray: np.ndarray, camera: Camera, design: Design, **params) -> Detect
     -------
     Detection
     """
-    import time
-
     t_start = time.perf_counter()
     p = GuidedParams(**params)
+    tr = resolve(camera.transfer, gray.dtype)
+    T = float(design.thickness_mm)
     z = edge_height_mm(design)
     centre = design.outline.corners_mm.mean(axis=0)
     gsd = camera.gsd_mm([centre[0], centre[1], z])
-    diag: dict = {"gsd_mm": gsd}
-
-    # ---- coarse search on every side of every contour
-    coarse: dict[str, list] = {}
-    faces: dict[str, list] = {}
+    gsd_foot = camera.gsd_mm([centre[0], centre[1], 0.0])
+    diag: dict = {"gsd_mm": gsd, "transfer": tr.to_dict()}
+    width_design = getattr(design, "profile_width_mm", None)
     bands_of = {c.id: _bands(c) for c in design.contours}
-    for c in design.contours:
-        faces[c.id] = [_face_geometry(camera, band, z) for band in bands_of[c.id]]
-        coarse[c.id] = [_coarse_side(gray, camera, band, z, gsd, p, face[0])
-                        for band, face in zip(bands_of[c.id], faces[c.id])]
+    faces = {cid: [face_geometry(camera, b, z) for b in bands] for cid, bands in bands_of.items()}
+    w_max = width_design + 5.0 if width_design else p.max_profile_width_mm
+    samples = {cid: [sample_side(gray, tr, camera, b, T, gsd, search_mm=p.coarse_search_mm, width_max_mm=w_max,
+                                 face_visible=f[0] is not None) for b, f in zip(bands_of[cid], faces[cid])]
+               for cid in bands_of}
 
+    kw = dict(search_mm=p.coarse_search_mm, min_contrast=p.min_contrast,
+              width_range_mm=(p.min_profile_width_mm, p.max_profile_width_mm), strip_mm=p.strip_mm)
+    evidence = {cid: [gather(S, max_angle_deg=p.max_angle_deg, min_support=0.8 * p.min_fraction_seen,
+                             parallax_mm=f[0], **kw) for S, f in zip(samples[cid], faces[cid])]
+                for cid in bands_of}
+    width, width_src, tol = (float(width_design), "design", 2.0) if width_design else (None, None, 3.0)
+    if width is None:
+        width = learn_width(evidence["outline"], tol)
+        width_src = None if width is None else "learned from the sides where both top edges are seen"
+    if width is not None:
+        evidence["outline"] = [with_outer_proposals(ev, width, **kw) for ev in evidence["outline"]]
+    sections = {}
+    for cid, evs in evidence.items():
+        w = width if cid == "outline" else None
+        adj = [None] * 4
+        for i, j in ((0, 2), (1, 3)):
+            adj[i], adj[j] = size_adjustments(evs[i], evs[j], w, tol)
+        sections[cid] = [choose(ev, w, tol, a) for ev, a in zip(evs, adj)]
+    diag["profile_width_mm"] = width
+    diag["profile_width_source"] = width_src
     t_coarse = time.perf_counter()
-    # ---- polarity
-    if p.polarity == "auto":
-        s, why = _choose_polarity(design, [f[0] for f in faces["outline"]], coarse["outline"], gsd)
-        diag["polarity_rule"] = why
-    else:
-        s = 1 if p.polarity == "rising" else -1
-    diag["polarity"] = "rising" if s == 1 else "falling"
 
-    contours = {}
-    names = ("top", "right", "bottom", "left")
-    n_missing_outline = sum(r[s] is None for r in coarse["outline"])
-    if n_missing_outline == 4:
+    if all(sec.line is None for sec in sections["outline"]):
         return Detection("guided", {}, reason="panel not found: no formwork edge along any side within "
                          f"±{p.coarse_search_mm:g} mm of the design position", diagnostics=diag)
+    contours = {}
+    diag["sides"] = {}
+    fine_width = _fine_width(gray, tr, camera, bands_of["outline"], sections["outline"], z, gsd, p)
+    diag["profile_width_fine"] = None if fine_width is None else {"width_mm": fine_width[0], "std_mm": fine_width[1],
+                                                                   "sides": fine_width[2]}
+    if fine_width is None and width_design:
+        fine_width = (float(width_design), 0.2, 0)  # as designed: a rolled profile's width to a few tenths
     for c in design.contours:
-        bands = bands_of[c.id]
-        x = np.zeros(8)
-        cov = np.zeros((8, 8))
-        sides, pts_px, reasons, warnings = [], [], [], []
-        seen_ends = np.zeros((4, 2), bool)
-        warnings_side: list[str] = []
-        for i, band in enumerate(bands):
-            cs = coarse[c.id][i][s]
-            if cs is None:
-                reasons.append(f"side {names[i]}: no straight formwork edge over {100 * p.min_fraction_seen:.0f}% "
-                               f"of its length within ±{p.coarse_search_mm:g} mm of its design position "
-                               "(hidden, missing, or the panel is elsewhere)")
-                sides.append(SideStats(names[i], reason=reasons[-1]))
-                pts_px.append(np.zeros((0, 2)))
-                continue
-            u, v, ok = _fine_side(gray, camera, band, z, gsd, cs, s, p)
-            fit = _robust_line(u, v, ok, gsd)
-            if fit is None:
-                reasons.append(f"side {names[i]}: edge not found along its length")
-                sides.append(SideStats(names[i], reason=reasons[-1]))
-                pts_px.append(np.zeros((0, 2)))
-                continue
-            frac = fit["n"] / len(u)
-            stats = SideStats(names[i], fit["n"], float(frac), fit["rms"], fit["straight"])
-            inl = fit["inliers"]
-            if frac < p.min_fraction_seen or fit["n"] < p.min_points:
-                why = (f"side {names[i]}: only {100 * frac:.0f}% of its length seen "
-                       f"(needs {100 * p.min_fraction_seen:.0f}%)")
-                reasons.append(why)
-                sides.append(SideStats(**{**stats.__dict__, "reason": why}))
-            elif fit["off_line"] is not None and abs(fit["off_line"][1]) > p.max_step_mm:
-                fr, off = fit["off_line"]
-                why = (f"side {names[i]}: {100 * fr:.0f}% of its edge stands {off:+.1f} mm off the straight line "
-                       "through the rest (a bent, split or displaced profile?): not measured as one straight side")
-                reasons.append(why)
-                sides.append(SideStats(**{**stats.__dict__, "reason": why}))
-            elif fit["rms"] > p.max_rms_px * gsd:
-                why = (f"side {names[i]}: edge residual {fit['rms']:.2f} mm RMS is far above the noise level "
-                       f"(limit {p.max_rms_px * gsd:.2f} mm): not a clean formwork edge")
-                reasons.append(why)
-                sides.append(SideStats(**{**stats.__dict__, "reason": why}))
-            else:
-                sides.append(stats)
-            reach = p.corner_reach * band.length + p.end_margin_mm
-            seen_ends[i, 0] = u[inl].min() <= reach
-            seen_ends[i, 1] = u[inl].max() >= band.length - reach
-            x[2 * i:2 * i + 2] = fit["beta"]
-            cov[2 * i:2 * i + 2, 2 * i:2 * i + 2] = fit["cov"]
-            # the edge wanders about its line by up to the straightness (clutter close to the edge,
-            # a slight bow): local effects that do not average out; half of it on the offset
-            cov[2 * i, 2 * i] += (0.5 * fit["straight"]) ** 2
-            if fit["off_line"] is not None:
-                # a small step along the side (a joint between profiles): the side's position is
-                # uncertain by the step
-                fr, off = fit["off_line"]
-                cov[2 * i, 2 * i] += (0.5 * off) ** 2
-                warnings_side.append(f"side {names[i]}: {100 * fr:.0f}% of its edge stands {off:+.2f} mm off the "
-                                     "line through the rest; uncertainty raised accordingly")
-            d_face = faces[c.id][i][1]
-            if d_face is not None and d_face < p.edge_on_px:
-                # the face below the edge is seen nearly edge-on: its bottom edge (opposite polarity)
-                # lies within the blur and pulls the estimate by up to a few tenths of a pixel (docs/detector.md)
-                bias = p.edge_on_bias_px * (1.0 - d_face / p.edge_on_px) * gsd
-                cov[2 * i, 2 * i] += bias**2
-                warnings_side.append(f"side {names[i]}: its inner face is seen nearly edge-on ({d_face:.1f} px wide); "
-                                     f"uncertainty raised by {2 * bias:.2f} mm")
-            P = band.start + u[inl][:, None] * band.d + v[inl][:, None] * band.m
-            pts_px.append(camera.project(to_3d(P[:: max(1, len(P) // 400)], z)))
-        # the estimator's bias does not average out along a side, and may push every side the same
-        # way (blur asymmetry): a systematic floor on the offsets, fully correlated between sides
-        a_idx = np.arange(0, 8, 2)
-        cov[np.ix_(a_idx, a_idx)] += (p.systematic_px * gsd) ** 2
-        # corner i joins side i-1 (its end) and side i (its start)
-        corners_seen = np.array([seen_ends[i - 1, 1] and seen_ends[i, 0] for i in range(4)])
-        label = "panel" if c.id == "outline" else f"opening {c.id}"
-        for i in np.nonzero(~corners_seen)[0]:
-            warnings.append(f"{label} corner {('TL', 'TR', 'BR', 'BL')[i]} not seen: its position is extrapolated "
-                            "from the sides")
-        diag.setdefault("notes", []).extend(warnings_side)
-        if reasons:
-            contours[c.id] = ContourMeasurement(c.id, reason="; ".join(reasons), sides=tuple(sides),
-                                                corners_seen=corners_seen, edge_points_px=tuple(pts_px),
-                                                warnings=tuple(warnings))
-        else:
-            contours[c.id] = ContourMeasurement(c.id, x=x, cov_x=cov, kind="lines", ref=_ref(c), sides=tuple(sides),
-                                                corners_seen=corners_seen, edge_points_px=tuple(pts_px),
-                                                warnings=tuple(warnings))
+        contours[c.id] = _measure_contour(gray, tr, camera, c, bands_of[c.id], sections[c.id], faces[c.id], z,
+                                          gsd, gsd_foot, fine_width if c.id == "outline" else None, p, diag)
+    if all(sd.get("edges_used") is None for sd in diag["sides"]["outline"].values()):
+        return Detection("guided", {}, reason="panel not found: no formwork edge measured on any side within "
+                         f"±{p.coarse_search_mm:g} mm of the design position", diagnostics=diag)
+    pols = {sd.get("polarity") for sd in diag["sides"].get("outline", {}).values()} - {None}
+    diag["polarity"] = pols.pop() if len(pols) == 1 else ("mixed" if pols else None)
     diag["timings_s"] = {"coarse search": t_coarse - t_start, "fine measurement + fits": time.perf_counter() - t_coarse}
     return Detection("guided", contours, diagnostics=diag)
 
 
-def _choose_polarity(design: Design, parallax: list, coarse_outline: list, gsd: float):
-    """Which way the formwork edge steps: +1 rising (formwork brighter), -1 falling.
-
-    Per side where both polarities found a candidate, the pair is explained by the geometry:
-    the bottom edge of a visible inner face lies at a predicted parallax inward of the top
-    edge (and steps the other way when the face is darker than both neighbours), and the
-    profile's outer edge lies outward. The side votes for the polarity whose candidate is the
-    top edge; otherwise for the clearly stronger step (the profile top is the most contrasted
-    straight edge about); otherwise, for the inner one (the other is the profile's outer edge).
-    The polarity whose coarse outline fits the design's size better wins; the votes decide when
-    both fit within 3 mm.
-    """
-    votes = 0.0
-    for P, res in zip(parallax, coarse_outline):
-        r, f = res[1], res[-1]
-        if r is None or f is None:
+def _measure_contour(gray, tr, camera, c: Contour, bands, sections, faces, z, gsd, gsd_foot, width, p, diag):
+    """Fine measurement and line fits of one contour's four sides."""
+    names = ("top", "right", "bottom", "left")
+    label = "panel" if c.id == "outline" else f"opening {c.id}"
+    x = np.zeros(8)
+    cov = np.zeros((8, 8))
+    sides, pts_px, reasons, warnings, notes = [], [], [], [], []
+    seen_ends = np.zeros((4, 2), bool)
+    side_diag = {}
+    for i, band in enumerate(bands):
+        name = names[i] if c.id == "outline" else f"{c.id} {names[i]}"
+        res = _measure_side(gray, tr, camera, band, sections[i], faces[i], z, gsd, gsd_foot, width, p)
+        side_diag[names[i]] = res.diag
+        if res.reason is not None:
+            why = f"side {name}: {res.reason}"
+            reasons.append(why)
+            sides.append(SideStats(names[i], **({} if res.stats is None else res.stats), reason=why))
+            pts_px.append(np.zeros((0, 2)))
             continue
-        tol = max(4.0, 3.0 * _coarse_step_mm(gsd), 0.15 * abs(P or 0.0))
-        if P is not None and abs((f.v0 - r.v0) - P) < tol:
-            votes += 1.0  # the falling edge is the bottom of the face below a rising top edge
-        elif P is not None and abs((r.v0 - f.v0) - P) < tol:
-            votes -= 1.0
-        elif max(r.step, f.step) > 1.25 * min(r.step, f.step):
-            votes += 1.0 if r.step > f.step else -1.0  # the profile's top is the strongest edge about
-        else:
-            votes += 1.0 if r.v0 < f.v0 else -1.0  # as strong: the other one is the profile's outer edge
-    costs = {s_: _polarity_cost(design, [r[s_] for r in coarse_outline]) for s_ in (1, -1)}
-    if abs(costs[1] - costs[-1]) > 3.0 or votes == 0:
-        return (1 if costs[1] <= costs[-1] else -1), (f"fit to design (rising {costs[1]:.0f} mm, "
-                                                       f"falling {costs[-1]:.0f} mm)")
-    return (1 if votes > 0 else -1), f"edge geometry (vote {votes:+.0f})"
+        sides.append(SideStats(names[i], **res.stats))
+        seen_ends[i] = res.seen_ends
+        x[2 * i:2 * i + 2] = res.beta
+        cov[2 * i:2 * i + 2, 2 * i:2 * i + 2] = res.cov
+        pts_px.append(res.points_px)
+        notes.extend(f"side {name}: {w}" for w in res.notes)
+    diag["sides"][c.id] = side_diag
+    # the estimator's bias does not average out along a side, and may push every side the same
+    # way (blur asymmetry): a systematic floor on the offsets, fully correlated between sides
+    a_idx = np.arange(0, 8, 2)
+    cov[np.ix_(a_idx, a_idx)] += (p.systematic_px * gsd) ** 2
+    corners_seen = np.array([seen_ends[i - 1, 1] and seen_ends[i, 0] for i in range(4)])
+    for i in np.nonzero(~corners_seen)[0]:
+        warnings.append(f"{label} corner {('TL', 'TR', 'BR', 'BL')[i]} not seen: its position is extrapolated "
+                        "from the sides")
+    diag.setdefault("notes", []).extend(notes)
+    if reasons:
+        return ContourMeasurement(c.id, reason="; ".join(reasons), sides=tuple(sides), corners_seen=corners_seen,
+                                  edge_points_px=tuple(pts_px), warnings=tuple(warnings))
+    return ContourMeasurement(c.id, x=x, cov_x=cov, kind="lines", ref=_ref(c), sides=tuple(sides),
+                              corners_seen=corners_seen, edge_points_px=tuple(pts_px), warnings=tuple(warnings))
 
 
-def _face_geometry(camera: Camera, band: _Band, z: float) -> tuple[float | None, float | None]:
-    """How the vertical face below a side's measured edge is seen, at the side's middle.
+@dataclass(frozen=True)
+class _SideResult:
+    reason: str | None
+    beta: np.ndarray | None = None  # (a, b) of v = a + b·u on the band of the inner top edge
+    cov: np.ndarray | None = None
+    stats: dict | None = None
+    seen_ends: tuple = (False, False)
+    points_px: np.ndarray | None = None
+    notes: tuple = ()
+    diag: dict | None = None
 
-    Returns ``(parallax_mm, width_px)``: the offset (band v, mm, negative toward the concrete)
-    at which the face's bottom edge (z = 0) appears on the measured plane, and the face's
-    apparent width in pixels; ``(None, None)`` when the face is hidden (the camera is on the
-    formwork's side of the edge).
+
+def _fine_width(gray, tr, camera, bands, sections, z, gsd, p):
+    """The profile width measured finely on the sides where both top edges are clear: (median mm,
+    standard deviation of one profile's width mm, number of sides), or None.
+
+    It carries a side whose inner top edge has no contrast from its outer top edge."""
+    ws = []
+    for band, sec in zip(bands, sections):
+        if sec.line is None or sec.width_mm is None or not (sec.seen("top", 2 * p.min_contrast)
+                                                             and sec.seen("outer", 2 * p.min_contrast)):
+            continue
+        got = []
+        for line, s in ((sec.line, sec.polarity["top"]), (sec.line.shifted(sec.width_mm), sec.polarity["outer"])):
+            u, v, fit = _fine_two_pass(gray, tr, camera, band, z, gsd, line, s, p)
+            if fit is None or _fit_problem((u, v, fit, z, gsd), p) is not None:
+                break
+            a, b = fit["beta"]
+            got.append(a + b * 0.5 * band.length)
+        if len(got) == 2:
+            ws.append(got[1] - got[0])
+    if not ws:
+        return None
+    w = np.array(ws)
+    spread = 1.4826 * float(np.median(np.abs(w - np.median(w)))) if len(w) >= 3 else float(np.ptp(w)) / 2
+    return float(np.median(w)), max(spread, 0.2), len(w)
+
+
+def _measure_side(gray, tr, camera, band: Band, sec: Section, face, z, gsd, gsd_foot, width, p) -> _SideResult:
+    """Measure one side on the edge(s) its cross-section identified."""
+    P, face_px = face
+    d = {"contrast": {k: round(float(v), 3) for k, v in sec.contrast.items() if np.isfinite(v)},
+         "score": round(sec.score, 3), "runner_up": round(sec.runner_up, 3),
+         "v0_mm": None if sec.line is None else round(sec.line.v0, 2),
+         "runner_up_v0_mm": None if sec.runner_up_v0 is None else round(sec.runner_up_v0, 2),
+         "parallax_mm": None if P is None else round(P, 2)}
+    if sec.line is None:
+        return _SideResult(f"no straight formwork edge within ±{p.coarse_search_mm:g} mm of its design position "
+                           f"({sec.reason}: hidden, missing, or the panel is elsewhere)", diag=d)
+    if sec.runner_up >= p.ambiguity * sec.score:
+        return _SideResult(f"ambiguous: two different edges explain the profile's cross-section almost equally "
+                           f"(scores {sec.score:.2f} and {sec.runner_up:.2f}); not measured on either", diag=d)
+    forced = {"rising": 1, "falling": -1}.get(p.polarity)
+    roles = [r for r in ("top", "foot", "outer") if sec.seen(r, p.min_contrast) and (r != "outer" or width)
+             and (r != "outer" or sec.width_mm is not None)]
+    if forced is not None and sec.polarity.get("top") != forced:
+        return _SideResult(f"its inner top edge does not step the forced way ({p.polarity})", diag=d)
+    if not roles:
+        return _SideResult("no edge of the profile has contrast along it", diag=d)
+    fits = {}
+    for r in roles:
+        zr = 0.0 if r == "foot" else z
+        line = sec.line.shifted(sec.width_mm) if r == "outer" else sec.line
+        g = gsd_foot if r == "foot" else gsd
+        u, v, fit = _fine_two_pass(gray, tr, camera, band, zr, g, line, sec.polarity[r], p)
+        if fit is not None:
+            fits[r] = (u, v, fit, zr, g)
+    d["fits"] = {r: {"rms_mm": round(f[2]["rms"], 4), "n": f[2]["n"]} for r, f in fits.items()}
+    if not fits:
+        return _SideResult("edge not found along its length", diag=d)
+    role, why = None, None
+    for r in ("top", "foot", "outer"):
+        if r in fits:
+            why = _fit_problem(fits[r], p)
+            if why is None:
+                role = r
+                break
+    if role is None:
+        r0 = next(iter(fits))
+        u, v, fit, _, _ = fits[r0]
+        return _SideResult(why, stats=_stats(fit, len(u)), diag=d)
+    u, v, fit, zr, g = fits[role]
+    beta = np.array(fit["beta"], float)
+    cov = np.array(fit["cov"], float)
+    notes = []
+    if role == "outer":
+        beta[0] -= width[0]
+        cov[0, 0] += width[1] ** 2
+    used = [role]
+    d["edges_used"] = [ROLE_NAMES[r] for r in used]
+    d["polarity"] = "rising" if sec.polarity[role] > 0 else "falling"
+    # the edge wanders about its line by up to the straightness (clutter close to the edge, a slight
+    # bow): local effects that do not average out; half of it on the offset
+    cov[0, 0] += (0.5 * fit["straight"]) ** 2
+    # the same local effects, and the estimator's bias, change along the side (residue at one end, a
+    # shadow, shading across the face): as a tilt between the ends, they do not average out either
+    inl = fit["inliers"]
+    half_span = max(0.5 * float(np.ptp(u[inl])), 1.0)
+    cov[1, 1] += ((0.5 * fit["straight"] + p.systematic_px * g) / (2.0 * half_span)) ** 2
+    if fit["off_line"] is not None:
+        fr, off = fit["off_line"]
+        cov[0, 0] += (0.5 * off) ** 2
+        notes.append(f"{100 * fr:.0f}% of its edge stands {off:+.2f} mm off the line through the rest; "
+                     "uncertainty raised accordingly")
+    if role == "top" and face_px is not None and face_px < p.edge_on_px:
+        bias = p.edge_on_bias_px * (1.0 - face_px / p.edge_on_px) * gsd
+        cov[0, 0] += bias**2
+        notes.append(f"its inner face is seen nearly edge-on ({face_px:.1f} px wide); uncertainty raised by "
+                     f"{2 * bias:.2f} mm")
+    if "top" in fits and "foot" in fits and all(_fit_problem(fits[r], p) is None for r in ("top", "foot")):
+        d["height"] = _profile_height(camera, band, fits["top"][2], fits["foot"][2], z)
+    inl = fit["inliers"]
+    reach = p.corner_reach * band.length + p.end_margin_mm
+    ends = (bool(u[inl].min() <= reach), bool(u[inl].max() >= band.length - reach))
+    P3 = band.start + u[inl][:, None] * band.d + v[inl][:, None] * band.m
+    pts = camera.project(to_3d(P3[:: max(1, len(P3) // 400)], zr))
+    return _SideResult(None, beta, cov, _stats(fit, len(u)), ends, pts, tuple(notes), d)
+
+
+def _fine_two_pass(gray, tr, camera, band, z, gsd, line: Line, s: int, p: GuidedParams):
+    """Fine points and robust line: a first pass in a window twice as wide follows the edge where the
+    coarse line's angle is a little off; the second pass measures in the normal window around the
+    first pass's line."""
+    h = p.fine_halfwidth_mm or max(3.0, 2.5 * coarse_step_mm(gsd) + 1.0)
+    u, v, ok = _fine_side(gray, tr, camera, band, z, gsd, line, s, p, halfwidth_mm=max(2 * h, 8.0))
+    fit = _robust_line(u, v, ok, gsd)
+    if fit is not None and fit["n"] >= p.min_points:
+        a, b = fit["beta"]
+        line = Line(float(a + b * line.u_c), float(b), line.u_c)
+    u, v, ok = _fine_side(gray, tr, camera, band, z, gsd, line, s, p)
+    return u, v, _robust_line(u, v, ok, gsd)
+
+
+def _stats(fit, n_u) -> dict:
+    return {"n_points": fit["n"], "fraction_seen": float(fit["n"] / n_u), "rms_mm": fit["rms"],
+            "straightness_mm": fit["straight"]}
+
+
+def _fit_problem(f, p) -> str | None:
+    """Why a fitted edge cannot carry its side, or None."""
+    u, v, fit, _, g = f
+    frac = fit["n"] / len(u)
+    if frac < p.min_fraction_seen or fit["n"] < p.min_points:
+        return f"only {100 * frac:.0f}% of its length seen (needs {100 * p.min_fraction_seen:.0f}%)"
+    if fit["off_line"] is not None and abs(fit["off_line"][1]) > p.max_step_mm:
+        fr, off = fit["off_line"]
+        return (f"{100 * fr:.0f}% of its edge stands {off:+.1f} mm off the straight line through the rest (a bent, "
+                "split or displaced profile?): not measured as one straight side")
+    if fit["rms"] > p.max_rms_px * g:
+        return (f"edge residual {fit['rms']:.2f} mm RMS is far above the noise level (limit {p.max_rms_px * g:.2f} mm): "
+                "not a clean formwork edge")
+    return None
+
+
+def _profile_height(camera: Camera, band: Band, fit_top, fit_foot, z) -> dict:
+    """Profile height from the parallax between the inner top edge and the inner foot.
+
+    The top edge's line was measured on the plane z (the design height); the true top edge lies on
+    the same rays, at the height h where they stand directly above the foot (a vertical face).
+    Evaluated at the side's middle; the standard uncertainty from the two lines' covariances.
     """
-    mid = band.start + 0.5 * band.length * band.d
+    um = 0.5 * band.length
     C = camera.centre_table_mm
-    if (C[:2] - mid) @ band.m >= 0:
-        return None, None
-    q = camera.project(np.array([[mid[0], mid[1], z], [mid[0], mid[1], 0.0], [*(mid + band.m), z]]))
-    back = camera.pixel_to_table(q[1:2], z)[0]
-    n_px = (q[2] - q[0]) / max(np.linalg.norm(q[2] - q[0]), 1e-12)
-    return float((back - mid) @ band.m), float(abs((q[1] - q[0]) @ n_px))
 
+    def height(v_top, v_foot):
+        X = band.start + um * band.d + v_top * band.m
+        k = ((X - C[:2]) @ band.m) / (z - C[2])
+        return float(-C[2] - (v_foot - (C[:2] - band.start) @ band.m) / k)
 
-def _polarity_cost(design: Design, found: list) -> float:
-    """How badly a polarity's coarse outline disagrees with the design's size, mm.
+    def at(fit):
+        a, b = fit["beta"]
+        J = np.array([1.0, um])
+        return float(a + b * um), float(J @ fit["cov"] @ J)
 
-    Mean |width deviation| and |height deviation| over the pairs of opposite sides both found (a
-    placement error changes neither); infinite when no pair was found. The wrong polarity finds
-    the profiles' outer edges or their inner faces' bottom edges: tens of millimetres off.
-    """
-    x = np.array([[0.0, 0.0] if f is None else [f.v0 - f.slope * f.u_c, f.slope] for f in found]).ravel()
-    corners = lines_to_corners(x, *_ref(design.outline))
-    dv_ = deviation_vector(corners, design.outline.corners_mm)
-    terms = []
-    if found[1] is not None and found[3] is not None:
-        terms.append(abs(dv_[8]))
-    if found[0] is not None and found[2] is not None:
-        terms.append(abs(dv_[9]))
-    return float(np.mean(terms)) if terms else float("inf")
-
+    vt, var_t = at(fit_top)
+    vf, var_f = at(fit_foot)
+    h = height(vt, vf)
+    e = 1e-3
+    dh_t = (height(vt + e, vf) - h) / e
+    dh_f = (height(vt, vf + e) - h) / e
+    var = dh_t**2 * (var_t + (0.5 * fit_top["straight"]) ** 2) + dh_f**2 * (var_f + (0.5 * fit_foot["straight"]) ** 2)
+    return {"height_mm": h, "std_mm": float(np.sqrt(var))}
 
 def _ref(contour: Contour):
     bands = _bands(contour)

@@ -53,7 +53,7 @@ def detect(gray: np.ndarray, camera: Camera, design: Design, *, block_size: int 
 
     Parameters
     ----------
-    gray : ndarray, shape (H, W), uint8
+    gray : ndarray, shape (H, W), uint8 (uint16 is scaled to 8 bits first)
     camera : Camera
         Posed camera for this image.
     design : Design
@@ -77,6 +77,8 @@ def detect(gray: np.ndarray, camera: Camera, design: Design, *, block_size: int 
                          "subpix_window_px and nms_radius_px at least 1")
     if not (0 < rel_threshold < 1) or search_radius_px <= 0 or corner_sigma_px <= 0 or roi_margin_px < 0:
         raise InputError("harris parameters: rel_threshold in (0, 1), search_radius_px and corner_sigma_px > 0")
+    if gray.dtype == np.uint16:
+        gray = cv2.convertScaleAbs(gray, alpha=1.0 / 257.0)  # the paper's method works on 8-bit images
     und, cam_u = undistort(gray, camera)
     z = edge_height_mm(design)
     projected = {c.id: project_contour(c, cam_u, z) for c in design.contours}

@@ -10,6 +10,12 @@ symmetric blur leaves the half-level of a straight edge where the edge is, and a
 corner where it is. Edge positions therefore do not depend on the texture resolution beyond
 the interpolation error of a smooth, blurred texture (far below 0.01 px).
 
+Light is blurred and composited in *linear light*, as in a real camera, and the result is encoded
+with the camera's transfer curve at the end (``transfer``, default sRGB, like an 8-bit camera;
+``transfer="linear"`` writes the linear values, the renderer's behaviour before issue 7). Grey
+levels given as parameters (``black``, ``white``, ``background``) are the encoded values the
+image shows on flat areas, so that contrast means the same for any transfer curve.
+
 Main entry points
 -----------------
 :func:`render_board`
@@ -27,9 +33,46 @@ import numpy as np
 from ..calibration import BoardSpec, board_texture
 from ..camera import Camera
 from ..markers import Markers, aruco_dictionary
+from ..transfer import Transfer, lut, transfer_from_value
 
 __all__ = ["render_board", "board_poses", "calibration_images", "draw_markers", "paint_plane_texture",
-           "normalized_grid"]
+           "normalized_grid", "to_linear", "to_encoded"]
+
+
+def to_linear(values, transfer) -> np.ndarray:
+    """Encoded grey levels (0..255, any float) to linear light (0..255 scale), float32.
+
+    Exact (analytic) for sRGB, gamma and linear; a measured curve is interpolated. The inverse
+    of :func:`to_encoded`.
+    """
+    tf = transfer_from_value(transfer)
+    x = np.clip(np.asarray(values, np.float64), 0.0, 255.0) / 255.0
+    if tf.kind == "srgb":
+        y = np.where(x <= 0.04045, x / 12.92, ((x + 0.055) / 1.055) ** 2.4)
+    elif tf.kind == "gamma":
+        y = x ** float(tf.gamma)
+    elif tf.kind == "curve":
+        t = lut(tf, len(tf.curve)).astype(np.float64) / 255.0
+        y = np.interp(x, np.linspace(0.0, 1.0, len(t)), t)
+    else:
+        y = x
+    return (255.0 * y).astype(np.float32)
+
+
+def to_encoded(values, transfer) -> np.ndarray:
+    """Linear light (0..255 scale) to encoded grey levels (0..255, not rounded), float32."""
+    tf = transfer_from_value(transfer)
+    y = np.clip(np.asarray(values, np.float64), 0.0, 255.0) / 255.0
+    if tf.kind == "srgb":
+        x = np.where(y <= 0.0031308, 12.92 * y, 1.055 * y ** (1.0 / 2.4) - 0.055)
+    elif tf.kind == "gamma":
+        x = y ** (1.0 / float(tf.gamma))
+    elif tf.kind == "curve":
+        t = lut(tf, len(tf.curve)).astype(np.float64) / 255.0
+        x = np.interp(y, t, np.linspace(0.0, 1.0, len(t)))
+    else:
+        x = y
+    return (255.0 * x).astype(np.float32)
 
 
 def _plane_camera(camera: Camera, R_cam_plane: np.ndarray, t_cam_plane_mm: np.ndarray) -> Camera:
@@ -182,7 +225,8 @@ def paint_plane_texture(image: np.ndarray, cam_plane: Camera, texture: np.ndarra
 
 def render_board(camera: Camera, spec: BoardSpec, rvec, tvec_mm, *, blur_px: float = 0.7, noise: float = 0.0,
                  background: float = 90.0, black: float = 25.0, white: float = 225.0, margin_mm: float | None = None,
-                 texel_mm: float | None = None, rng=None, normalized: np.ndarray | None = None) -> np.ndarray:
+                 texel_mm: float | None = None, rng=None, normalized: np.ndarray | None = None,
+                 transfer: Transfer | str | float = "srgb") -> np.ndarray:
     """Render one image of a calibration board.
 
     Parameters
@@ -196,7 +240,7 @@ def render_board(camera: Camera, spec: BoardSpec, rvec, tvec_mm, *, blur_px: flo
     blur_px, noise : float
         Optical blur (standard deviation, px) and Gaussian noise (grey levels).
     background, black, white : float
-        Grey levels.
+        Grey levels (encoded, as the image shows them on flat areas).
     margin_mm : float, optional
         White quiet zone around the squares (default: half a square).
     texel_mm : float, optional
@@ -205,6 +249,9 @@ def render_board(camera: Camera, spec: BoardSpec, rvec, tvec_mm, *, blur_px: flo
         For the noise.
     normalized : ndarray, shape (H, W, 2), optional
         :func:`normalized_grid` of ``camera`` (speeds up rendering many poses).
+    transfer : Transfer, str or float
+        The transfer curve the image is encoded with after blurring in linear light (default
+        ``"srgb"``; ``"linear"``: linear output). The noise is added to the encoded values.
 
     Returns
     -------
@@ -217,7 +264,9 @@ def render_board(camera: Camera, spec: BoardSpec, rvec, tvec_mm, *, blur_px: flo
     texel = spec.square_mm / 120.0 if texel_mm is None else texel_mm
     tex_u8, s = board_texture(spec, 1.0 / texel, margin)
     m_px = int(round(margin * s))
-    tex = black + (white - black) * (tex_u8.astype(np.float32) / 255.0)
+    tf = transfer_from_value(transfer)
+    lo, hi, bg = (float(to_linear(v, tf)) for v in (black, white, background))
+    tex = lo + (hi - lo) * (tex_u8.astype(np.float32) / 255.0)
     # plane coords (mm, board frame) -> texel centres
     Hm = np.array([[s, 0, m_px - 0.5], [0, s, m_px - 0.5], [0, 0, 1.0]])
     bw, bh = tex_u8.shape[1] / s, tex_u8.shape[0] / s
@@ -225,8 +274,9 @@ def render_board(camera: Camera, spec: BoardSpec, rvec, tvec_mm, *, blur_px: flo
     outline = np.array([[-mm, -mm], [bw - mm, -mm], [bw - mm, bh - mm], [-mm, bh - mm]])
     R, _ = cv2.Rodrigues(np.asarray(rvec, float).reshape(3))
     cam = _plane_camera(camera, R, tvec_mm)
-    img = np.full((H, W), background, np.float32)
+    img = np.full((H, W), bg, np.float32)
     paint_plane_texture(img, cam, tex, Hm, outline, blur_px, normalized)
+    img = to_encoded(img, tf)
     if noise > 0:
         rng = np.random.default_rng(0) if rng is None else rng
         img += rng.normal(0.0, noise, img.shape).astype(np.float32)
@@ -301,8 +351,10 @@ def board_poses(camera: Camera, spec: BoardSpec, n: int = 14, *, seed: int = 0, 
 
 
 def calibration_images(camera: Camera, spec: BoardSpec, n: int = 14, *, seed: int = 0, blur_px: float = 0.7,
-                       noise: float = 1.0, **pose_kw) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
-    """Render ``n`` calibration images of ``spec`` at :func:`board_poses`.
+                       noise: float = 1.0, transfer: Transfer | str | float = "srgb",
+                       **pose_kw) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
+    """Render ``n`` calibration images of ``spec`` at :func:`board_poses` (encoded with ``transfer``,
+    see :func:`render_board`).
 
     Returns
     -------
@@ -313,20 +365,25 @@ def calibration_images(camera: Camera, spec: BoardSpec, n: int = 14, *, seed: in
     grid = normalized_grid(camera)
     out = []
     for rvec, tvec in board_poses(camera, spec, n, seed=seed, **pose_kw):
-        out.append((render_board(camera, spec, rvec, tvec, blur_px=blur_px, noise=noise, rng=rng, normalized=grid),
-                    rvec, tvec))
+        out.append((render_board(camera, spec, rvec, tvec, blur_px=blur_px, noise=noise, rng=rng, normalized=grid,
+                                 transfer=transfer), rvec, tvec))
     return out
 
 
 def draw_markers(image: np.ndarray, camera: Camera, markers: Markers, *, blur_px: float = 0.6, black: float = 30.0,
-                 white: float = 220.0, quiet_zone: float = 1.0, cell_texels: int = 24) -> np.ndarray:
+                 white: float = 220.0, quiet_zone: float = 1.0, cell_texels: int = 24,
+                 transfer: Transfer | str | float = "srgb") -> np.ndarray:
     """Paint ArUco markers lying in the table frame into an image (in place).
+
+    The image is taken as encoded with ``transfer``: it is linearised, the markers are blurred
+    and composited in linear light, and the pixels they change are encoded again (the others
+    are left exactly as they were).
 
     Parameters
     ----------
     image : ndarray, shape (H, W) float32
-        Grey levels 0..255 (e.g. a rendered pallet scene before noise and quantisation);
-        modified in place and returned.
+        Grey levels 0..255, encoded with ``transfer`` (e.g. a rendered pallet scene before noise
+        and quantisation); modified in place and returned.
     camera : Camera
         The posed camera the image is seen with (lens distortion included).
     markers : Markers
@@ -335,12 +392,15 @@ def draw_markers(image: np.ndarray, camera: Camera, markers: Markers, *, blur_px
     blur_px : float
         Optical blur (standard deviation), pixels.
     black, white : float
-        Grey levels of the marker's black cells and of its white cells and quiet zone.
+        Grey levels (encoded) of the marker's black cells and of its white cells and quiet zone.
     quiet_zone : float
         Width of the white margin around each marker's black square, in marker cells
         (detection needs one; 0 paints the black square directly on the background).
     cell_texels : int
         Texture resolution: texels per marker cell.
+    transfer : Transfer, str or float
+        The image's transfer curve (default ``"srgb"``; ``"linear"``: the image holds linear
+        values and the markers are drawn linearly, as before issue 7).
 
     Returns
     -------
@@ -356,10 +416,14 @@ def draw_markers(image: np.ndarray, camera: Camera, markers: Markers, *, blur_px
     m_px = int(round(quiet_zone * cell_texels))
     Rct = camera.R_cam_table
     tct = camera.tvec_mm
+    tf = transfer_from_value(transfer)
+    lo, hi = float(to_linear(black, tf)), float(to_linear(white, tf))
+    lin = to_linear(image, tf)
+    before = lin.copy()
     for mid, corners in zip(markers.ids, markers.corners_mm):
         mk = cv2.aruco.generateImageMarker(d, int(mid), side_px, borderBits=1)
         tex_u8 = cv2.copyMakeBorder(mk, m_px, m_px, m_px, m_px, cv2.BORDER_CONSTANT, value=255)
-        tex = black + (white - black) * (tex_u8.astype(np.float32) / 255.0)
+        tex = lo + (hi - lo) * (tex_u8.astype(np.float32) / 255.0)
         # the marker's plane frame: origin at corner 0, x toward corner 1, y toward corner 3
         c = np.asarray(corners, float)
         e1 = c[1] - c[0]
@@ -383,7 +447,9 @@ def draw_markers(image: np.ndarray, camera: Camera, markers: Markers, *, blur_px
                           [-0.5, tex.shape[0] - 0.5]])
         q = np.column_stack([tcorn, np.ones(4)]) @ Hi.T
         outline = q[:, :2] / q[:, 2:]
-        paint_plane_texture(image, _plane_camera(camera, R, t), tex, Hm, outline, blur_px)
+        paint_plane_texture(lin, _plane_camera(camera, R, t), tex, Hm, outline, blur_px)
+    changed = lin != before
+    image[changed] = to_encoded(lin[changed], tf)
     return image
 
 

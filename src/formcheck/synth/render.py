@@ -6,6 +6,13 @@ converted to pixels by the local scale, gives the coverage ``Φ(d / σ)`` (``σ`
 blur in pixels; ``σ = 0`` gives a one-pixel box ramp). A face's edge therefore lies where
 its coverage is one half, exactly at the projection of the 3-D edge: the geometry does not
 depend on any supersampling.
+
+Images are rendered in *linear light* (0..255 scale: a value is proportional to the light
+the pixel receives): coverage blending, blur, shading and noise are only physical there.
+:func:`to_linear` turns the grey levels the scene options are given in (sRGB-encoded values,
+as a camera writes them) into linear light, and :func:`encode_srgb` turns the finished linear
+image into the camera's 8-bit output (the sRGB curve of IEC 61966-2-1, from
+:mod:`formcheck.transfer`).
 """
 
 from __future__ import annotations
@@ -16,7 +23,23 @@ from scipy.special import ndtr
 from ..camera import Camera
 from .scene import Face
 
-__all__ = ["render_faces", "table_coordinates"]
+__all__ = ["render_faces", "table_coordinates", "to_linear", "encode_srgb"]
+
+
+def to_linear(grey):
+    """Linear light (0..255 scale) of sRGB-encoded grey levels (a number or an array)."""
+    from ..transfer import SRGB, linearize
+
+    a = np.asarray(grey, np.float32)
+    out = linearize(a, SRGB)
+    return float(out) if out.ndim == 0 else out
+
+
+def encode_srgb(linear: np.ndarray) -> np.ndarray:
+    """The camera's 8-bit output of a linear-light image: sRGB-encoded, rounded, uint8."""
+    from ..transfer import SRGB, encode
+
+    return np.rint(encode(linear, SRGB)).astype(np.uint8)
 
 
 def _bbox(face: Face, camera: Camera, pad: float):

@@ -17,7 +17,12 @@ from ..camera import Camera
 from ..design import Contour, Design, contour_sides
 from ..deviation import DEVIATION_FIELDS, deviation_vector, line_intersection, opening_position_deviation
 
-__all__ = ["Deviations", "OpeningDeviation", "Face", "true_contour", "scene_faces", "truth_dict", "default_camera"]
+__all__ = ["Deviations", "OpeningDeviation", "Face", "true_contour", "scene_faces", "truth_dict", "default_camera",
+           "DEFAULT_SHADES"]
+
+#: Grey levels of the formwork faces (sRGB-encoded values, as the camera writes them, of each
+#: face under unit light); the renderers convert them to linear light.
+DEFAULT_SHADES = {"top": 205.0, "inner": 85.0, "outer": 95.0, "box_top": 190.0, "box_side": 80.0}
 
 
 @dataclass(frozen=True)
@@ -111,22 +116,32 @@ def true_corners(design: Design, dev: Deviations, openings: dict[str, OpeningDev
 
 
 def _offset_corners(corners, dist_mm) -> np.ndarray:
+    """Each side moved outward by ``dist_mm`` (a number, or one per side)."""
     c, d, n = contour_sides(corners)
-    return _lines_to_corners(c + dist_mm * n, d)
+    return _lines_to_corners(c + np.asarray(dist_mm, float)[..., None] * n, d)
 
 
-def scene_faces(corners: dict[str, np.ndarray], design: Design, camera: Camera, profile_width_mm: float = 60.0,
+def scene_faces(corners: dict[str, np.ndarray], design: Design, camera: Camera, profile_width_mm=60.0,
                 shades: dict | None = None) -> list[Face]:
     """The faces of the formwork that face the camera, in drawing order (far first).
 
     The outline gets four mitred profiles of height ``design.thickness_mm`` and width
-    ``profile_width_mm`` outside the true outline; each opening a solid box-out inside its
-    true contour. Every visible vertical face is extended upward in its own plane so far that,
-    in the image, it reaches about half the top face's width under the top face (which is drawn
-    after it and covers the extension): along their shared edge the top face then blends with the
-    vertical face alone, and the edge lies exactly at its projection.
+    ``profile_width_mm`` (a number, or one per side: top, right, bottom, left) outside the true
+    outline: per side a top face (``profile_top``, at z = -thickness, from the inner top edge to
+    the outer top edge), the inner face (``profile_inner``, the concrete's boundary; drawn only
+    when the camera is on the concrete side of the side's vertical plane, hidden otherwise) and
+    the outer face (``profile_outer``; drawn only when the camera is outward of the outer face's
+    plane). Each opening gets a solid box-out inside its true contour. Every visible vertical
+    face is extended upward in its own plane so far that, in the image, it reaches about half the
+    top face's width under the top face (which is drawn after it and covers the extension): along
+    their shared edge the top face then blends with the vertical face alone, and the edge lies
+    exactly at its projection, whatever the parallax (a deep profile seen from far off its plane
+    shows a wide inner face; seen from nearly in its plane, an edge-on one).
+
+    ``shades`` overrides :data:`DEFAULT_SHADES` (values are used as given: the caller chooses
+    encoded or linear levels).
     """
-    sh = {"top": 205.0, "inner": 85.0, "outer": 95.0, "box_top": 190.0, "box_side": 80.0}
+    sh = dict(DEFAULT_SHADES)
     sh.update(shades or {})
     t = design.thickness_mm
     C = camera.centre_table_mm
@@ -144,13 +159,14 @@ def scene_faces(corners: dict[str, np.ndarray], design: Design, camera: Camera, 
         verticals.append(Face(v, shade, front, kind))
 
     inner = corners["outline"]
-    outer = _offset_corners(inner, profile_width_mm)
+    pw = np.broadcast_to(np.asarray(profile_width_mm, float), (4,))
+    outer = _offset_corners(inner, pw)
     up = np.array([0.0, 0.0, -1.0])
     _, _, n = contour_sides(inner)
     for i in range(4):
         j = (i + 1) % 4
-        vertical(inner[i], inner[j], -n[i], sh["inner"], "profile_inner", profile_width_mm)
-        vertical(outer[i], outer[j], n[i], sh["outer"], "profile_outer", profile_width_mm)
+        vertical(inner[i], inner[j], -n[i], sh["inner"], "profile_inner", float(pw[i]))
+        vertical(outer[i], outer[j], n[i], sh["outer"], "profile_outer", float(pw[i]))
         top = np.array([inner[i], inner[j], outer[j], outer[i]])
         tops.append(Face(np.column_stack([top, np.full(4, -t)]), sh["top"], up, "profile_top", {"side": i}))
     for o in design.openings:

@@ -1,0 +1,537 @@
+"""The profile's cross-section: which of the straight edges near a side is which.
+
+A shuttering profile is a steel bar of height ``T`` (the panel thickness) and width ``W`` standing
+on the table. Seen from above, across one side it shows up to four straight edges, all parallel to
+the side (``docs/detector.md``):
+
+- the **inner foot** (z = 0), where the inner face meets the table, when the inner face is in
+  view (the camera stands on the concrete side of the side's vertical plane);
+- the **inner top edge** (z = -T), the concrete's boundary, which formcheck measures;
+- the **outer top edge** (z = -T), ``W`` beyond it;
+- the **outer foot** (z = 0), when the outer face is in view instead.
+
+Neighbours add more: the pallet's fixed steel edge, magnets pressed against the profile, shadows,
+plotter lines, rebar. The edges are identified *jointly* with the camera model. The side's band is
+sampled twice, on the plane of the top edges (z = -T) and on the table (z = 0), on the same table
+grid (``u`` along the side, ``v`` across it toward the formwork, mm). Because the inner face is
+vertical, its top edge in the first band and its foot in the second lie at the *same* ``v``,
+whatever the parallax; anything lying on the table (a plotter line, a stain's border, a shadow)
+appears at two different ``v`` in the two bands, and anything on the top plane likewise. The outer
+top edge lies ``W`` beyond the inner one in the first band. Every straight line found in either
+band proposes a position ``v0`` of the inner top edge (as top edge, as foot, or as outer edge), and
+each proposal is scored by the contrast found where the model puts the other edges; the proposal
+that explains most edges wins, and a runner-up that explains nearly as much makes the side
+ambiguous (inconclusive) rather than measured on a wrong edge.
+
+Contrast is measured as the step of the logarithm of linear light (``docs/conventions.md``): a
+shadow multiplies the light on both sides of an edge and leaves it unchanged.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+from ..camera import Camera
+from ..project import to_3d
+from ..transfer import Transfer, lut
+
+__all__ = ["Band", "Line", "Section", "SideSamples", "SideEvidence", "Proposal", "sample_side", "gather",
+           "with_outer_proposals", "learn_width", "choose", "size_adjustments", "face_geometry", "coarse_step_mm", "ROLE_NAMES"]
+
+#: Report names of the edges that can carry a side.
+ROLE_NAMES = {"top": "inner top edge", "foot": "inner foot", "outer": "outer top edge"}
+
+
+@dataclass(frozen=True)
+class Band:
+    """A side's frame on the table: ``start + u·d + v·m``, ``m`` toward the formwork (mm)."""
+
+    start: np.ndarray  # (2,)
+    d: np.ndarray  # (2,) unit, along the side
+    m: np.ndarray  # (2,) unit, toward the formwork
+    length: float
+
+
+@dataclass(frozen=True)
+class Line:
+    """A straight line in a band: ``v = v0 + slope·(u - u_c)`` (mm)."""
+
+    v0: float
+    slope: float
+    u_c: float
+
+    def at(self, u):
+        return self.v0 + self.slope * (np.asarray(u, float) - self.u_c)
+
+    def shifted(self, dv: float) -> "Line":
+        return Line(self.v0 + dv, self.slope, self.u_c)
+
+
+@dataclass(frozen=True)
+class Section:
+    """The cross-section identified on one side.
+
+    Attributes
+    ----------
+    line : Line
+        The inner top edge's line in the band (plane z = -T), from the coarse search.
+    contrast : dict
+        Log-light step found at each role's predicted line (``"top"``, ``"foot"``, ``"outer"``),
+        signed toward the formwork; a role that cannot be seen is absent.
+    polarity : dict
+        Sign of each seen role's step (+1: brighter toward the formwork).
+    score : float
+    runner_up : float
+        Score of the best proposal more than a few millimetres away from this one.
+    width_mm : float or None
+        Profile width used or found (outer edge minus inner edge).
+    reason : str or None
+        Why the side cannot be identified (then the other fields are not to be used).
+    """
+
+    line: Line | None
+    contrast: dict
+    polarity: dict
+    score: float = 0.0
+    runner_up: float = 0.0
+    width_mm: float | None = None
+    reason: str | None = None
+    runner_up_v0: float | None = None
+
+    def seen(self, role: str, min_contrast: float) -> bool:
+        return abs(self.contrast.get(role, 0.0)) >= min_contrast
+
+
+def coarse_step_mm(gsd: float) -> float:
+    """Sampling step across a coarse band: about a pixel, never under 1.5 mm (the fine stage refines)."""
+    return max(1.5, 0.9 * gsd)
+
+
+def face_geometry(camera: Camera, band: Band, z: float) -> tuple[float | None, float | None]:
+    """How the vertical inner face below a side's top edge is seen, at the side's middle.
+
+    Returns ``(parallax_mm, width_px)``: the offset (band v, mm, negative toward the concrete)
+    at which the face's foot (z = 0) appears on the plane of the top edge, and the face's apparent
+    width in pixels; ``(None, None)`` when the face is hidden (the camera stands on the formwork's
+    side of the face's plane).
+    """
+    mid = band.start + 0.5 * band.length * band.d
+    C = camera.centre_table_mm
+    if (C[:2] - mid) @ band.m >= 0:
+        return None, None
+    q = camera.project(np.array([[mid[0], mid[1], z], [mid[0], mid[1], 0.0], [*(mid + band.m), z]]))
+    back = camera.pixel_to_table(q[1:2], z)[0]
+    n_px = (q[2] - q[0]) / max(np.linalg.norm(q[2] - q[0]), 1e-12)
+    return float((back - mid) @ band.m), float(abs((q[1] - q[0]) @ n_px))
+
+
+# ------------------------------------------------------------------ sampling
+@dataclass(frozen=True)
+class SideSamples:
+    """A side's two coarse bands in log linear light, rows v, columns u."""
+
+    u: np.ndarray  # (Nu,)
+    v: np.ndarray  # (Nv,)
+    dv: float
+    top: np.ndarray  # (Nv, Nu) log light on the plane z = -T
+    foot: np.ndarray | None  # (Nv, Nu) log light on the table, None when the inner face is hidden
+    valid: float  # fraction of the band inside the image
+
+
+def _band_pixels(camera: Camera, band: Band, z: float, u, v, node_mm: float = 20.0):
+    """Pixel positions of the band grid, shape (len(v), len(u)) each.
+
+    Exact projections on every column at v nodes ``node_mm`` apart, linear in between: over
+    20 mm the projection (distortion included) departs from linear by far less than 0.05 px,
+    which the coarse search, sampling every 1.5 mm, cannot see.
+    """
+    n_nodes = max(2, int(np.ceil((v[-1] - v[0]) / node_mm)) + 1)
+    vn = np.linspace(v[0], v[-1], n_nodes)
+    U, VN = np.meshgrid(u, vn)
+    pts = band.start + U.ravel()[:, None] * band.d + VN.ravel()[:, None] * band.m
+    px = camera.project(to_3d(pts, z)).reshape(n_nodes, len(u) * 2)
+    pos = np.interp(v, vn, np.arange(n_nodes))
+    i0 = np.clip(np.floor(pos).astype(int), 0, n_nodes - 2)
+    f = pos - i0
+    M = np.zeros((len(v), n_nodes))
+    M[np.arange(len(v)), i0] = 1 - f
+    M[np.arange(len(v)), i0 + 1] += f
+    out = (M @ px).reshape(len(v), len(u), 2)
+    return out[..., 0], out[..., 1]
+
+
+def _log_light(gray: np.ndarray, transfer: Transfer, px_x, px_y):
+    """log(linear light + 0.5) at float pixel positions (bilinear on the codes), NaN outside."""
+    H, W = gray.shape
+    s = cv2.remap(gray, px_x.astype(np.float32), px_y.astype(np.float32), cv2.INTER_LINEAR,
+                  borderMode=cv2.BORDER_REPLICATE).astype(np.float32)
+    n = 65536 if gray.dtype == np.uint16 else 256
+    table = np.log(lut(transfer, n).astype(np.float64) + 0.5).astype(np.float32)
+    out = np.interp(s, np.arange(n, dtype=np.float32), table).astype(np.float32)
+    inside = (px_x >= 0) & (px_x <= W - 1) & (px_y >= 0) & (px_y <= H - 1)
+    out[~inside] = np.nan
+    return out
+
+
+def sample_side(gray, transfer: Transfer, camera: Camera, band: Band, T: float, gsd: float, *,
+                search_mm: float, width_max_mm: float, face_visible: bool) -> SideSamples:
+    """Sample a side's bands (z = -T, and z = 0 when the inner face is in view) in log light."""
+    dv = coarse_step_mm(gsd)
+    margin = min(search_mm, 0.25 * band.length)
+    Nu = int(np.clip((band.length - 2 * margin) / 20.0, 20, 64))
+    u = np.linspace(margin, band.length - margin, Nu)
+    pad = 12.0 + 3 * dv
+    v = np.arange(-search_mm - pad, search_mm + width_max_mm + pad + dv / 2, dv)
+    px, py = _band_pixels(camera, band, -T, u, v)
+    top = _log_light(gray, transfer, px, py)
+    valid = float(np.mean(np.isfinite(top)))
+    foot = None
+    if face_visible:
+        qx, qy = _band_pixels(camera, band, 0.0, u, v)
+        foot = _log_light(gray, transfer, qx, qy)
+    return SideSamples(u, v, dv, top, foot, valid)
+
+
+# ------------------------------------------------------------------ lines in a band
+def _column_peaks(G: np.ndarray, thr: float, k: int = 8):
+    """Up to k local maxima of |G| per column above thr: (row (float), col, signed value)."""
+    A = np.abs(G)
+    Am, A0, Ap = A[:-2], A[1:-1], A[2:]
+    cand = np.where((A0 > Am) & (A0 >= Ap) & (A0 > thr), A0, -np.inf)
+    k = min(k, cand.shape[0])
+    top = np.argpartition(-np.ascontiguousarray(cand.T), k - 1, axis=1)[:, :k].T  # (k, Nu)
+    c = np.broadcast_to(np.arange(cand.shape[1]), top.shape)
+    val = cand[top, c]
+    keep = np.isfinite(val)
+    r, c = top[keep], c[keep]
+    if len(r) == 0:
+        return np.zeros(0), np.zeros(0, int), np.zeros(0)
+    a, b, cc = Am[r, c], A0[r, c], Ap[r, c]
+    den = a - 2 * b + cc
+    off = np.where(den < 0, 0.5 * (a - cc) / np.where(den < 0, den, -1), 0.0)
+    return r + 1 + np.clip(off, -0.5, 0.5), c, G[1:-1][r, c]
+
+
+def _wls_line(x, y, w):
+    """Weighted least-squares line y = a + b·x in closed form: (a, b), and (XᵀWX)⁻¹ (2, 2)."""
+    sw, sx, sy = w.sum(), (w * x).sum(), (w * y).sum()
+    sxx, sxy = (w * x * x).sum(), (w * x * y).sum()
+    det = sw * sxx - sx * sx
+    b = (sw * sxy - sx * sy) / det
+    a = (sy - b * sx) / sw
+    return np.array([a, b]), np.array([[sxx, -sx], [-sx, sw]]) / det
+
+
+def _lines(L: np.ndarray, u: np.ndarray, v: np.ndarray, dv: float, *, max_angle_deg: float, thr: float,
+           min_support: float, n_max: int = 12) -> list[tuple[Line, float]]:
+    """Straight lines in a band (Hough vote over angle and offset of the column peaks of the
+    log-light derivative, either sign): up to ``n_max`` ``(line, support)`` pairs, strongest first."""
+    G = np.diff(L, axis=0)  # per dv, located at v[:-1] + dv/2
+    rr, cc, _ = _column_peaks(G, thr)
+    Nu = len(u)
+    if len(rr) < min_support * Nu:
+        return []
+    u_c = float(np.mean(u))
+    v_pt = v[0] + dv / 2 + rr * dv
+    uu = u[cc] - u_c
+    du_range = max(u[-1] - u[0], 1.0)
+    ang_step = np.degrees(np.arctan(3.0 * dv / du_range))
+    slopes = np.tan(np.radians(np.arange(-max_angle_deg, max_angle_deg + ang_step / 2, ang_step)))
+    V0 = v[0]
+    nb = int((v[-1] - v[0]) / dv) + 2
+    off = v_pt[None, :] - uu[None, :] * slopes[:, None]
+    bins = np.floor((off - V0) / dv).astype(int)
+    okb = (bins >= 0) & (bins < nb)
+    ja = np.repeat(np.arange(len(slopes))[:, None], len(rr), axis=1)
+    acc = np.bincount(ja[okb] * nb + bins[okb], minlength=len(slopes) * nb).reshape(len(slopes), nb).astype(float)
+    acc = np.pad(acc, ((0, 0), (1, 1)))
+    acc = acc[:, :-2] + acc[:, 1:-1] + acc[:, 2:]
+    out = []
+    gap = int(np.ceil(3.0 / dv))
+    for _ in range(n_max):
+        j, b = np.unravel_index(int(np.argmax(acc)), acc.shape)
+        votes = acc[j, b]
+        if votes < min_support * Nu:
+            break
+        v0 = V0 + (b + 0.5) * dv
+        near = np.abs(v_pt - (v0 + uu * slopes[j])) < 2.0 * dv
+        if near.sum() >= 3 and np.ptp(uu[near]) > 0:
+            (v0r, sl), _ = _wls_line(uu[near], v_pt[near], np.ones(int(near.sum())))
+        else:
+            v0r, sl = v0, slopes[j]
+        acc[:, max(0, b - gap):b + gap + 1] = -1
+        out.append((Line(float(v0r), float(sl), u_c), float(votes / Nu)))
+    return out
+
+
+class _Sheared:
+    """A band resampled along a line: row j is the line shifted by ``t[j]`` mm (all columns), so
+    that the step across any parallel line is a difference of window means (cumulative sums)."""
+
+    def __init__(self, L: np.ndarray, S: SideSamples, ln: Line):
+        dv = S.dv
+        Nv, Nu = L.shape
+        self.dv = dv
+        self.t0 = S.v[0] - ln.v0 - abs(ln.slope) * (S.u[-1] - S.u[0]) / 2
+        n = Nv + int(np.ceil(abs(ln.slope) * (S.u[-1] - S.u[0]) / dv)) + 2
+        t = self.t0 + np.arange(n) * dv
+        idx = (ln.at(S.u)[None, :] + t[:, None] - S.v[0]) / dv
+        i0 = np.clip(np.floor(idx).astype(int), 0, Nv - 2)
+        f = np.clip(idx - i0, 0.0, 1.0)
+        cols = np.arange(Nu)[None, :]
+        vals = L[i0, cols] * (1 - f) + L[i0 + 1, cols] * f
+        self.inside = (idx >= 0) & (idx <= Nv - 1)
+        self.n = n
+        self.csum = np.vstack([np.zeros((1, Nu)), np.cumsum(vals, axis=0)])
+
+    def row(self, t_mm: float) -> int:
+        return int(round((t_mm - self.t0) / self.dv))
+
+    def steps(self, t_mm: np.ndarray, a_mm: float, b_in_mm, b_out_mm) -> tuple[np.ndarray, np.ndarray]:
+        """Median step and agreement across the lines at offsets ``t_mm`` (see :func:`_step`)."""
+        t_mm = np.atleast_1d(np.asarray(t_mm, float))
+        j = np.rint((t_mm - self.t0) / self.dv).astype(int)
+        a = max(1, int(round(a_mm / self.dv)))
+        bi = np.maximum(a + 1, np.rint(np.broadcast_to(b_in_mm, t_mm.shape) / self.dv).astype(int))
+        bo = np.maximum(a + 1, np.rint(np.broadcast_to(b_out_mm, t_mm.shape) / self.dv).astype(int))
+        lo0, lo1 = j - bi, j - a + 1
+        hi0, hi1 = j + a, j + bo + 1
+        ok = (lo0 >= 0) & (hi1 <= self.n)
+        med = np.full(len(t_mm), np.nan)
+        agree = np.zeros(len(t_mm))
+        if not ok.any():
+            return med, agree
+        lo0, lo1, hi0, hi1 = (np.clip(x[ok], 0, self.n) for x in (lo0, lo1, hi0, hi1))
+        c = self.csum
+        d = (c[hi1] - c[hi0]) / (hi1 - hi0)[:, None] - (c[lo1] - c[lo0]) / (lo1 - lo0)[:, None]
+        m = np.median(d, axis=1)
+        med[ok] = m
+        agree[ok] = np.mean((np.sign(d) == np.sign(m)[:, None]) & (np.abs(d) >= 0.5 * np.abs(m)[:, None]), axis=1)
+        return med, agree
+
+
+def _fill_nan(L: np.ndarray) -> np.ndarray:
+    if not np.isnan(L).any():
+        return L
+    med = np.nanmedian(L) if np.isfinite(L).any() else 0.0
+    return np.where(np.isnan(L), med, L)
+
+
+# ------------------------------------------------------------------ identification
+@dataclass(frozen=True)
+class Proposal:
+    """A proposed inner top edge and the contrast found where the model puts each edge.
+
+    ``widths`` is the grid of profile widths tried; ``outer`` and ``outer_weight`` hold, for each,
+    the outer top edge's step and its weight in the score.
+    """
+
+    line: Line
+    base: float  # score of the inner top edge and the inner foot
+    contrast: dict
+    widths: np.ndarray
+    outer: np.ndarray
+    outer_weight: np.ndarray  # outer edge's term minus the plain-top-face penalty, per width
+
+    prior: float = 0.0  # placement prior (<= 0): the panel stands near its design position
+
+    def score(self, width: float | None, tol: float) -> tuple[float, float | None, float]:
+        """(score, width used, outer step) with the width within ±tol of ``width`` (any when None).
+
+        ``outer_weight`` is the outer edge's term less a penalty where the top face between the two
+        top edges is not plain."""
+        sel = np.ones(len(self.widths), bool) if width is None else np.abs(self.widths - width) <= tol + 1e-9
+        if not sel.any():
+            return self.base + self.prior, None, float("nan")
+        k = np.flatnonzero(sel)[int(np.argmax(self.outer_weight[sel]))]
+        return self.base + self.prior + float(self.outer_weight[k]), float(self.widths[k]), float(self.outer[k])
+
+
+@dataclass(frozen=True)
+class SideEvidence:
+    """Everything the coarse stage found on one side, for the joint choices that follow."""
+
+    samples: SideSamples
+    lines_top: list
+    proposals: list
+    face_w: float
+    reason: str | None = None
+    search_mm: float = 80.0
+
+
+def gather(S: SideSamples, *, search_mm: float, max_angle_deg: float, min_contrast: float, min_support: float,
+           width_range_mm: tuple[float, float], parallax_mm: float | None, strip_mm: float) -> SideEvidence:
+    """Find the straight lines of a side's two bands and score each as the inner top edge (as
+    itself, or as the inner foot), over the whole range of profile widths."""
+    dv = S.dv
+    if S.valid < 0.5:
+        return SideEvidence(S, [], [], 0.0, "the band lies mostly outside the image", search_mm)
+    top = _fill_nan(S.top)
+    foot_sep = S.foot is not None and parallax_mm is not None and abs(parallax_mm) > max(4.0, 3.0 * dv)
+    foot = _fill_nan(S.foot) if foot_sep else None
+    face_w = abs(parallax_mm) if foot_sep else 0.0
+    thr = 0.25 * min_contrast
+    lines_top = [ln for ln, _ in _lines(top, S.u, S.v, dv, max_angle_deg=max_angle_deg, thr=thr,
+                                        min_support=min_support)]
+    cands = list(lines_top)
+    if foot is not None:
+        cands += [ln for ln, _ in _lines(foot, S.u, S.v, dv, max_angle_deg=max_angle_deg, thr=thr,
+                                         min_support=min_support)]
+    cands = _dedupe([c for c in cands if abs(c.v0) <= search_mm], max(2.0, 1.5 * dv))
+    ev = SideEvidence(S, lines_top, [], face_w, search_mm=search_mm)
+    props = [_propose(ev, top, foot, ln, min_contrast, width_range_mm, strip_mm) for ln in cands]
+    return SideEvidence(S, lines_top, props, face_w, None if props else "no straight edge along it", search_mm)
+
+
+def _dedupe(lines: list, tol: float) -> list:
+    out: list = []
+    for ln in lines:
+        if all(abs(ln.v0 - o.v0) > tol for o in out):
+            out.append(ln)
+    return out
+
+
+def with_outer_proposals(ev: SideEvidence, width: float, *, search_mm: float, min_contrast: float,
+                         width_range_mm: tuple[float, float], strip_mm: float) -> SideEvidence:
+    """Add the proposals that take each top-band line for the outer top edge, ``width`` beyond."""
+    if ev.reason is not None:
+        return ev
+    S = ev.samples
+    top = _fill_nan(S.top)
+    foot = _fill_nan(S.foot) if (S.foot is not None and ev.face_w > 0) else None
+    have = [p.line for p in ev.proposals]
+    new = [ln.shifted(-width) for ln in ev.lines_top]
+    new = [ln for ln in _dedupe(new, max(2.0, 1.5 * S.dv)) if abs(ln.v0) <= search_mm
+           and all(abs(ln.v0 - h.v0) > max(2.0, 1.5 * S.dv) for h in have)]
+    props = ev.proposals + [_propose(ev, top, foot, ln, min_contrast, width_range_mm, strip_mm) for ln in new]
+    return SideEvidence(S, ev.lines_top, props, ev.face_w, ev.reason, ev.search_mm)
+
+
+def _edge_term(step: float, agree: float, min_contrast: float) -> float:
+    """What one predicted edge adds to a proposal's score: about 1 when it is there along the whole
+    side, whatever its contrast (a glossy top may be barely brighter than its face), 0 when not."""
+    if not np.isfinite(step) or abs(step) < min_contrast or agree < 0.5:
+        return 0.0
+    return float(agree * (0.7 + 0.3 * min(abs(step) / 0.5, 1.0)))
+
+
+def _propose(ev: SideEvidence, top, foot, ln: Line, min_contrast, width_range, strip_mm) -> Proposal:
+    """Score a proposed inner top edge: the edges found where the model puts the profile's edges,
+    less the edges found inside its top face, which the model says is plain."""
+    S = ev.samples
+    dv = S.dv
+    a, b = 1.5 * dv, 1.5 * dv + 6.0
+    face_w = ev.face_w
+    St = _Sheared(top, S, ln)
+    w_min = width_range[0]
+    # the inner top edge: the profile's top face beyond it, the inner face (or the table) before
+    (s_top,), (ag_top,) = St.steps(np.array([0.0]), a, min(b, face_w - a) if face_w > 0 else b, min(b, w_min - a))
+    contrast = {"top": float(s_top)}
+    base = 0.0
+    e_top = _edge_term(s_top, ag_top, min_contrast)
+    if e_top > 0:
+        # the top face holds its level for a while (a painted line, a bar, a crack does not)
+        hold = max(2 * dv, min(strip_mm, w_min - 3.0))
+        (s_far,), _ = St.steps(np.array([0.0]), hold - dv, b, hold)
+        if np.isfinite(s_far) and np.sign(s_far) == np.sign(s_top) and abs(s_far) >= 0.5 * abs(s_top):
+            base += e_top
+    if foot is not None:
+        Sf = _Sheared(foot, S, ln)
+        (s_f,), (ag_f,) = Sf.steps(np.array([0.0]), a, b, min(b, face_w - a))
+        contrast["foot"] = float(s_f)
+        base += _edge_term(s_f, ag_f, min_contrast)
+    widths = np.arange(width_range[0], width_range[1] + 1e-9, dv)
+    s_o, ag_o = St.steps(widths, a, np.minimum(b, widths - a), b)
+    wgt = np.array([_edge_term(x, g, min_contrast) for x, g in zip(s_o, ag_o)])
+    # edges inside the top face (between the two top edges, clear of both): the running maximum
+    # of the step across lines from 3a in, for every width
+    t_in = np.arange(3 * a, width_range[1], dv)
+    s_in, _ = St.steps(t_in, dv, dv + 3.0, dv + 3.0)
+    run = np.maximum.accumulate(np.nan_to_num(np.abs(s_in)))
+    k_end = np.searchsorted(t_in, widths - 3 * a, side="right") - 1
+    inside = np.where(k_end >= 0, run[np.clip(k_end, 0, len(run) - 1)], 0.0)
+    ref = np.minimum(abs(np.nan_to_num(s_top)), np.abs(np.nan_to_num(s_o)))
+    pen = np.where(inside > np.maximum(2 * min_contrast, 0.6 * ref), 1.0, 0.0)
+    # the panel is placed near its design position: a weak prior, 0.5 at the search's end
+    prior = -0.5 * (ln.v0 / ev.search_mm) ** 2
+    return Proposal(ln, base, contrast, widths, s_o, wgt - pen, prior)
+
+
+def learn_width(sides: list[SideEvidence], tol: float) -> float | None:
+    """The profile width that best explains all sides together: argmax over widths of the sum over
+    sides of the best proposal's score with that width (the profiles of one pallet share a width).
+    None when no side shows an outer top edge."""
+    sides = [s for s in sides if s.proposals]
+    if not sides:
+        return None
+    widths = sides[0].proposals[0].widths
+    total = np.zeros(len(widths))
+    n_outer = np.zeros(len(widths))
+    for ev in sides:
+        best = np.zeros(len(widths))
+        has = np.zeros(len(widths))
+        for p in ev.proposals:
+            # within ±tol: a width step is finer than an edge's spread
+            w = p.outer_weight
+            sc = p.base + np.maximum(w, np.maximum(np.r_[w[1:], 0.0], np.r_[0.0, w[:-1]]))
+            better = sc > best
+            best = np.where(better, sc, best)
+            has = np.where(better, w > 0, has)
+        total += best
+        n_outer += has
+    ok = n_outer >= 2
+    if not ok.any():
+        return None
+    k = int(np.argmax(np.where(ok, total, -1.0)))
+    return float(widths[k])
+
+
+def size_adjustments(ev_a: SideEvidence, ev_b: SideEvidence, width: float | None, tol: float, *,
+                     free_mm: float = 15.0, scale_mm: float = 50.0) -> tuple[np.ndarray, np.ndarray]:
+    """Score adjustments (<= 0) of the proposals of two opposite sides, from the size they imply.
+
+    The two sides' offsets (both toward the formwork, i.e. outward of the panel) add up to the size
+    deviation. A pairing that makes the panel tens of millimetres larger or smaller than designed is
+    unlikely (the fixed steel edge, the outer edge of the opposite profile): each proposal's
+    adjustment is how much the best pairing with it loses against the best pairing overall, the
+    penalty growing from 0 at ``free_mm`` to 1 at ``free_mm + scale_mm`` of size deviation.
+    """
+    if not ev_a.proposals or not ev_b.proposals:
+        return np.zeros(len(ev_a.proposals)), np.zeros(len(ev_b.proposals))
+    sa = np.array([p.score(width, tol)[0] for p in ev_a.proposals])
+    sb = np.array([p.score(width, tol)[0] for p in ev_b.proposals])
+    va = np.array([p.line.v0 for p in ev_a.proposals])
+    vb = np.array([p.line.v0 for p in ev_b.proposals])
+    dev = np.abs(va[:, None] + vb[None, :])
+    pen = np.clip((dev - free_mm) / scale_mm, 0.0, 1.0)
+    J = sa[:, None] + sb[None, :] - pen
+    return J.max(axis=1) - sa - sb.max(), J.max(axis=0) - sb - sa.max()
+
+
+def choose(ev: SideEvidence, width: float | None, tol: float, adjust: np.ndarray | None = None) -> Section:
+    """The proposal that explains most edges (with ``adjust`` added to each proposal's score), with
+    the runner-up's score."""
+    if ev.reason is not None:
+        return Section(None, {}, {}, reason=ev.reason)
+    scored = [(p,) + p.score(width, tol) for p in ev.proposals]
+    if adjust is not None:
+        scored = [(t[0], t[1] + float(a)) + t[2:] for t, a in zip(scored, adjust)]
+    scored.sort(key=lambda t: -t[1])
+    p, score, w_used, outer = scored[0]
+    contrast = dict(p.contrast)
+    if w_used is not None and np.isfinite(outer):
+        contrast["outer"] = outer
+    runner, runner_v0 = 0.0, None
+    for q, sc, _, _ in scored[1:]:
+        # another explanation: a different edge, beyond the reach of the step windows (1.5 dv + 6 mm
+        # each way), not the same one found again at a slightly different angle or offset
+        if abs(q.line.v0 - p.line.v0) > max(10.0, 1.8 * (1.5 * ev.samples.dv + 6.0)):
+            runner, runner_v0 = sc, q.line.v0
+            break
+    if score <= 0:
+        return Section(None, contrast, {}, reason="no edge with the profile's cross-section along it")
+    pol = {r: (1 if c > 0 else -1) for r, c in contrast.items() if np.isfinite(c) and c != 0}
+    return Section(p.line, contrast, pol, score=score, runner_up=runner, width_mm=w_used, runner_up_v0=runner_v0)
