@@ -430,12 +430,30 @@ def _fs_mat(fs, key, path, required=True):
             raise CameraError(f"camera file: {key} must be a list of numbers or an OpenCV matrix: {path}")
         return np.array([v.real() for v in vals], float)
     try:
-        m = node.mat() if node.isMap() else None
+        m = node.mat() if node.isMap() and _matrix_node_ok(node) else None
     except cv2.error:
         m = None
     if m is None:
         raise CameraError(f"camera file: {key} must be an OpenCV matrix (!!opencv-matrix) or a list of numbers: {path}")
     return np.asarray(m, dtype=float)
+
+
+def _matrix_node_ok(node) -> bool:
+    """An ``!!opencv-matrix`` node that OpenCV can read safely: rows, cols, dt and exactly rows x cols x
+    channels numbers. (OpenCV's own reader writes the data before it checks the count: a matrix
+    without ``cols`` corrupts memory and later crashes the process.)"""
+    import re
+
+    r, c, dt, data = (node.getNode(k) for k in ("rows", "cols", "dt", "data"))
+    if any(n.empty() for n in (r, c, dt, data)) or not (r.isInt() and c.isInt() and dt.isString() and data.isSeq()):
+        return False
+    rows, cols = int(r.real()), int(c.real())
+    mt = re.fullmatch(r"([1-4]?)([ucwsifdh])", dt.string().strip())
+    if mt is None or not (0 <= rows <= 100_000 and 0 <= cols <= 100_000):
+        return False
+    if data.size() != rows * cols * int(mt.group(1) or 1):
+        return False
+    return all(data.at(i).isInt() or data.at(i).isReal() for i in range(data.size()))
 
 
 def _fs_int(fs, key, path) -> int:

@@ -69,17 +69,17 @@ def test_photoreal_accuracy(factory):
     w = np.abs([e for k, e in err if k == "w"])
     h = np.abs([e for k, e in err if k == "h"])
     o = np.abs([e for k, e in err if k == "o"])
-    # today's figures, with a little room: width 0.08, height 0.12 mm MAE; orientation 0.003°
-    assert w.mean() < 0.12 and h.mean() < 0.16, (w.mean(), h.mean())
-    assert max(w.max(), h.max()) < 1.2, (w.max(), h.max())
-    assert o.mean() < 0.005, o.mean()
+    # the targets (today: 0.052 / 0.049 mm MAE, 0.25 mm max, 0.002°)
+    assert w.mean() <= 0.1 and h.mean() <= 0.1, (w.mean(), h.mean())
+    assert max(w.max(), h.max()) <= 0.3, (w.max(), h.max())
+    assert o.mean() <= 0.005, o.mean()
 
 
 def test_photoreal_uncertainty_covers_truth_two_sided(factory):
     _, cov = _errors(factory)
     frac = float(np.mean(cov))
-    # 95 % nominal (k = 2); neither dishonest (< 90 %) nor useless (> 98.5 %)
-    assert 0.90 <= frac <= 0.985, frac
+    # 95 % nominal (k = 2); neither dishonest (< 90 %) nor useless (> 98 %)
+    assert 0.90 <= frac <= 0.98, frac
 
 
 def test_flat_srgb_scenes_have_no_gamma_bias():

@@ -519,3 +519,21 @@ def test_profile_widths_per_side():
         on, off = sc.camera.project([[*(mid + (w[side] - 8) * n), -t], [*(mid + (w[side] + 8) * n), -t]])
         assert img[int(round(on[1])), int(round(on[0]))] == 205  # still the top face
         assert img[int(round(off[1])), int(round(off[0]))] != 205  # beyond its outer top edge
+
+
+def test_a_design_that_states_its_profile_width_gets_it():
+    import dataclasses
+
+    design = dataclasses.replace(DESIGN, profile_width_mm=72.0)
+    sc = generate(design, CAM, DEV, options=SceneOptions(kind="realistic", seed=8, realistic=BARE))
+    assert sc.truth["scene"]["profile_width_mm"] == {s: 72.0 for s in SIDE_NAMES}
+    assert sc.truth["scene"]["profile_width_source"] == "design"
+    ideal = generate(design, CAM, DEV)
+    assert ideal.truth["scene"]["profile_width_mm"] == 72.0
+    for sc_ in (sc, ideal):  # the top face ends at 72 mm
+        c = np.asarray(sc_.truth["corners_mm"]["outline"])
+        mid = 0.5 * (c[1] + c[2])  # right side, outward normal +x
+        on, off = sc_.camera.project([[mid[0] + 66, mid[1], -200.0], [mid[0] + 78, mid[1], -200.0]])
+        img = sc_.image.astype(int)
+        assert img[int(round(on[1])), int(round(on[0]))] == 205
+        assert img[int(round(off[1])), int(round(off[0]))] != 205

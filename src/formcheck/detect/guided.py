@@ -111,7 +111,7 @@ class GuidedParams:
     min_points: int = 30
     corner_reach: float = 0.12
     max_rms_px: float = 0.75
-    systematic_px: float = 0.08
+    systematic_px: float = 0.05
     edge_on_px: float = 6.0
     edge_on_bias_px: float = 0.4
     max_step_mm: float = 1.0
@@ -293,6 +293,7 @@ def _robust_line(u, v, ok, gsd):
     sm = np.convolve(r_in, np.ones(win) / win, mode="valid") if len(r_in) >= win else np.array([np.mean(r_in)])
     idx_ok = np.nonzero(ok)[0][inl]
     return {"beta": beta, "cov": cov, "rms": float(np.sqrt(np.mean(r_in**2))), "straight": float(np.max(np.abs(sm))),
+            "wander": float(np.sqrt(np.mean(sm**2))),
             "inliers": idx_ok, "n": int(inl.sum()), "rho": rho, "resid": full_r,
             "off_line": _off_line_stretch(r[~inl], np.nonzero(~inl)[0], len(uu), sig)}
 
@@ -391,7 +392,7 @@ def detect(gray: np.ndarray, camera: Camera, design: Design, **params) -> Detect
     diag["profile_width_fine"] = None if fine_width is None else {"width_mm": fine_width[0], "std_mm": fine_width[1],
                                                                    "sides": fine_width[2]}
     if fine_width is None and width_design:
-        fine_width = (float(width_design), 0.2, 0)  # as designed: a rolled profile's width to a few tenths
+        fine_width = (float(width_design), 0.2, 1)  # as designed: a rolled profile's width to a few tenths
     for c in design.contours:
         contours[c.id] = _measure_contour(gray, tr, camera, c, bands_of[c.id], sections[c.id], faces[c.id], z,
                                           gsd, gsd_foot, fine_width if c.id == "outline" else None, p, diag)
@@ -484,6 +485,10 @@ def _fine_width(gray, tr, camera, bands, sections, z, gsd, p):
     return float(np.median(w)), max(spread, 0.2), len(w)
 
 
+#: Weight of the outer top edge (less the width) beside the inner top edge when both are clean.
+OUTER_WEIGHT = 0.33
+
+
 def _measure_side(gray, tr, camera, band: Band, sec: Section, face, z, gsd, gsd_foot, width, p) -> _SideResult:
     """Measure one side on the edge(s) its cross-section identified."""
     P, face_px = face
@@ -513,20 +518,27 @@ def _measure_side(gray, tr, camera, band: Band, sec: Section, face, z, gsd, gsd_
         u, v, fit = _fine_two_pass(gray, tr, camera, band, zr, g, line, sec.polarity[r], p)
         if fit is not None:
             fits[r] = (u, v, fit, zr, g)
-    d["fits"] = {r: {"rms_mm": round(f[2]["rms"], 4), "n": f[2]["n"]} for r, f in fits.items()}
+    um = 0.5 * band.length
+    d["fits"] = {r: {"rms_mm": round(f[2]["rms"], 4), "n": f[2]["n"],
+                     "v_mid_mm": round(float(f[2]["beta"] @ [1.0, um]) - (width[0] if r == "outer" else 0.0), 3)}
+                 for r, f in fits.items()}
     if not fits:
         return _SideResult("edge not found along its length", diag=d)
-    role, why = None, None
-    for r in ("top", "foot", "outer"):
-        if r in fits:
-            why = _fit_problem(fits[r], p)
-            if why is None:
-                role = r
-                break
-    if role is None:
+    clean = {r: f for r, f in fits.items() if _fit_problem(f, p) is None}
+    if not clean:
         r0 = next(iter(fits))
         u, v, fit, _, _ = fits[r0]
-        return _SideResult(why, stats=_stats(fit, len(u)), diag=d)
+        return _SideResult(_fit_problem(fits[r0], p), stats=_stats(fit, len(u)), diag=d)
+    if "top" not in clean and "foot" in clean and "outer" in clean:
+        # without the top edge, the foot and the outer edge (less the width) must tell the same story
+        um = 0.5 * band.length
+        vf = clean["foot"][2]["beta"] @ [1.0, um]
+        vo = clean["outer"][2]["beta"] @ [1.0, um] - width[0]
+        lim = max(1.0, 4.0 * np.hypot(width[1], 2 * p.systematic_px * gsd))
+        if abs(vf - vo) > lim:
+            return _SideResult(f"its inner top edge has no clean contrast, and its inner foot and outer edge disagree "
+                               f"by {vf - vo:+.1f} mm: not measured on either", diag=d)
+    role = next(r for r in ("top", "outer", "foot") if r in clean)  # the foot, among magnets and grime, last
     u, v, fit, zr, g = fits[role]
     beta = np.array(fit["beta"], float)
     cov = np.array(fit["cov"], float)
@@ -535,16 +547,29 @@ def _measure_side(gray, tr, camera, band: Band, sec: Section, face, z, gsd, gsd_
         beta[0] -= width[0]
         cov[0, 0] += width[1] ** 2
     used = [role]
+    if role == "top" and "outer" in clean and width is not None:
+        # both edges of the top face seen cleanly: their mean, less half the width, cancels what shifts
+        # the two edges of one face apart or together (rounded or worn edges, a highlight, blur)
+        fo = clean["outer"][2]
+        wo = OUTER_WEIGHT
+        beta = (1 - wo) * beta + wo * (np.asarray(fo["beta"], float) - [width[0], 0.0])
+        cov = (1 - wo) ** 2 * cov + wo**2 * np.asarray(fo["cov"], float)
+        # the median width's own uncertainty (the profiles' spread over the sides that gave it)
+        cov[0, 0] += (wo * width[1] / np.sqrt(max(width[2], 1))) ** 2
+        fit = {**fit, "straight": max(fit["straight"], fo["straight"]),
+               "wander": float(np.sqrt(0.5 * (fit["wander"] ** 2 + fo["wander"] ** 2)))}
+        used.append("outer")
     d["edges_used"] = [ROLE_NAMES[r] for r in used]
     d["polarity"] = "rising" if sec.polarity[role] > 0 else "falling"
-    # the edge wanders about its line by up to the straightness (clutter close to the edge, a slight
-    # bow): local effects that do not average out; half of it on the offset
-    cov[0, 0] += (0.5 * fit["straight"]) ** 2
-    # the same local effects, and the estimator's bias, change along the side (residue at one end, a
-    # shadow, shading across the face): as a tilt between the ends, they do not average out either
+    # the edge wanders about its line (clutter close to the edge, residue, shading across the face):
+    # local effects correlated over ~50 mm, which the residuals' correlation inflation underrates; over
+    # a side they average as independent 50 mm stretches, on the offset and on the angle. The
+    # estimator's bias (systematic_px) adds a tilt between the ends that does not average at all.
     inl = fit["inliers"]
-    half_span = max(0.5 * float(np.ptp(u[inl])), 1.0)
-    cov[1, 1] += ((0.5 * fit["straight"] + p.systematic_px * g) / (2.0 * half_span)) ** 2
+    span = max(float(np.ptp(u[inl])), 1.0)
+    n_seg = max(span / 50.0, 1.0)
+    cov[0, 0] += fit["wander"] ** 2 / n_seg
+    cov[1, 1] += 12.0 * fit["wander"] ** 2 / (n_seg * span**2) + (p.systematic_px * g / span) ** 2
     if fit["off_line"] is not None:
         fr, off = fit["off_line"]
         cov[0, 0] += (0.5 * off) ** 2
@@ -570,13 +595,22 @@ def _fine_two_pass(gray, tr, camera, band, z, gsd, line: Line, s: int, p: Guided
     coarse line's angle is a little off; the second pass measures in the normal window around the
     first pass's line."""
     h = p.fine_halfwidth_mm or max(3.0, 2.5 * coarse_step_mm(gsd) + 1.0)
-    u, v, ok = _fine_side(gray, tr, camera, band, z, gsd, line, s, p, halfwidth_mm=max(2 * h, 8.0))
+    coarse = line
+    h1 = max(2 * h, 8.0)
+    u, v, ok = _fine_side(gray, tr, camera, band, z, gsd, line, s, p, halfwidth_mm=h1)
     fit = _robust_line(u, v, ok, gsd)
     if fit is not None and fit["n"] >= p.min_points:
         a, b = fit["beta"]
         line = Line(float(a + b * line.u_c), float(b), line.u_c)
     u, v, ok = _fine_side(gray, tr, camera, band, z, gsd, line, s, p)
-    return u, v, _robust_line(u, v, ok, gsd)
+    fit = _robust_line(u, v, ok, gsd)
+    if fit is not None:
+        # the fine line may follow the edge a little off the coarse one, never wander to another edge
+        ui = u[fit["inliers"]]
+        a, b = fit["beta"]
+        if np.any(np.abs(a + b * ui - coarse.at(ui)) > h1):
+            return u, v, None
+    return u, v, fit
 
 
 def _stats(fit, n_u) -> dict:

@@ -267,46 +267,60 @@ def _lines(L: np.ndarray, u: np.ndarray, v: np.ndarray, dv: float, *, max_angle_
     return out
 
 
+class _Sums:
+    """A band's cumulative sums over rows, so that the mean level between any two lines parallel
+    to a given one is two look-ups per column (row k covers rows k - 0.5 .. k + 0.5)."""
+
+    def __init__(self, L: np.ndarray, S: SideSamples):
+        self.L = L
+        self.S = S
+        self.C = np.vstack([np.zeros((1, L.shape[1])), np.cumsum(L, axis=0)])
+
+    def along(self, ln: Line) -> "_Sheared":
+        return _Sheared(self, ln)
+
+
 class _Sheared:
-    """A band resampled along a line: row j is the line shifted by ``t[j]`` mm (all columns), so
-    that the step across any parallel line is a difference of window means (cumulative sums)."""
+    """A band seen along a line: the step across any parallel line, at offset ``t`` mm, as the
+    difference of window means beyond and before it (median over columns)."""
 
-    def __init__(self, L: np.ndarray, S: SideSamples, ln: Line):
-        dv = S.dv
-        Nv, Nu = L.shape
-        self.dv = dv
-        self.t0 = S.v[0] - ln.v0 - abs(ln.slope) * (S.u[-1] - S.u[0]) / 2
-        n = Nv + int(np.ceil(abs(ln.slope) * (S.u[-1] - S.u[0]) / dv)) + 2
-        t = self.t0 + np.arange(n) * dv
-        idx = (ln.at(S.u)[None, :] + t[:, None] - S.v[0]) / dv
-        i0 = np.clip(np.floor(idx).astype(int), 0, Nv - 2)
-        f = np.clip(idx - i0, 0.0, 1.0)
-        cols = np.arange(Nu)[None, :]
-        vals = L[i0, cols] * (1 - f) + L[i0 + 1, cols] * f
-        self.inside = (idx >= 0) & (idx <= Nv - 1)
-        self.n = n
-        self.csum = np.vstack([np.zeros((1, Nu)), np.cumsum(vals, axis=0)])
+    def __init__(self, sums: _Sums, ln: Line):
+        S = sums.S
+        self.sums = sums
+        self.dv = S.dv
+        self.base = (ln.at(S.u) - S.v[0]) / S.dv  # fractional row of the line in each column
+        self.nv = sums.L.shape[0]
 
-    def row(self, t_mm: float) -> int:
-        return int(round((t_mm - self.t0) / self.dv))
+    def _integral(self, x: np.ndarray) -> np.ndarray:
+        """Integral of the band from its first row's lower edge to row position x, shape of x."""
+        y = np.clip(x + 0.5, 0.0, self.nv - 1e-9)
+        i0 = np.floor(y).astype(int)
+        f = y - i0
+        cols = np.arange(x.shape[-1])
+        C = self.sums.C
+        return C[i0, cols] + f * (C[np.minimum(i0 + 1, self.nv), cols] - C[i0, cols])
 
-    def steps(self, t_mm: np.ndarray, a_mm: float, b_in_mm, b_out_mm) -> tuple[np.ndarray, np.ndarray]:
-        """Median step and agreement across the lines at offsets ``t_mm`` (see :func:`_step`)."""
-        t_mm = np.atleast_1d(np.asarray(t_mm, float))
-        j = np.rint((t_mm - self.t0) / self.dv).astype(int)
-        a = max(1, int(round(a_mm / self.dv)))
-        bi = np.maximum(a + 1, np.rint(np.broadcast_to(b_in_mm, t_mm.shape) / self.dv).astype(int))
-        bo = np.maximum(a + 1, np.rint(np.broadcast_to(b_out_mm, t_mm.shape) / self.dv).astype(int))
-        lo0, lo1 = j - bi, j - a + 1
-        hi0, hi1 = j + a, j + bo + 1
-        ok = (lo0 >= 0) & (hi1 <= self.n)
-        med = np.full(len(t_mm), np.nan)
-        agree = np.zeros(len(t_mm))
+    def steps(self, t_mm, a_mm: float, b_in_mm, b_out_mm) -> tuple[np.ndarray, np.ndarray]:
+        """Median step (level beyond minus level before) across the lines at offsets ``t_mm``, with
+        windows from ``a_mm`` to ``b_in_mm`` before and ``a_mm`` to ``b_out_mm`` beyond, and the
+        fraction of columns that agree (same sign, at least half the size). NaN where a window
+        leaves the band."""
+        t = np.atleast_1d(np.asarray(t_mm, float))
+        dv = self.dv
+        a = a_mm / dv
+        bi = np.maximum(a + 1.0, np.broadcast_to(np.asarray(b_in_mm, float), t.shape) / dv)
+        bo = np.maximum(a + 1.0, np.broadcast_to(np.asarray(b_out_mm, float), t.shape) / dv)
+        p = self.base[None, :] + (t / dv)[:, None]  # (n_t, Nu)
+        lo0, hi1 = p - bi[:, None], p + bo[:, None]
+        ok = (lo0.min(axis=1) >= -0.5) & (hi1.max(axis=1) <= self.nv - 0.5)
+        med = np.full(len(t), np.nan)
+        agree = np.zeros(len(t))
         if not ok.any():
             return med, agree
-        lo0, lo1, hi0, hi1 = (np.clip(x[ok], 0, self.n) for x in (lo0, lo1, hi0, hi1))
-        c = self.csum
-        d = (c[hi1] - c[hi0]) / (hi1 - hi0)[:, None] - (c[lo1] - c[lo0]) / (lo1 - lo0)[:, None]
+        p, lo0, hi1, bi_, bo_ = p[ok], lo0[ok], hi1[ok], bi[ok][:, None], bo[ok][:, None]
+        hi = (self._integral(hi1) - self._integral(p + a)) / (bo_ - a)
+        lo = (self._integral(p - a) - self._integral(lo0)) / (bi_ - a)
+        d = hi - lo
         m = np.median(d, axis=1)
         med[ok] = m
         agree[ok] = np.mean((np.sign(d) == np.sign(m)[:, None]) & (np.abs(d) >= 0.5 * np.abs(m)[:, None]), axis=1)
@@ -382,7 +396,8 @@ def gather(S: SideSamples, *, search_mm: float, max_angle_deg: float, min_contra
                                          min_support=min_support)]
     cands = _dedupe([c for c in cands if abs(c.v0) <= search_mm], max(2.0, 1.5 * dv))
     ev = SideEvidence(S, lines_top, [], face_w, search_mm=search_mm)
-    props = [_propose(ev, top, foot, ln, min_contrast, width_range_mm, strip_mm) for ln in cands]
+    top_s, foot_s = _Sums(top, S), (None if foot is None else _Sums(foot, S))
+    props = [_propose(ev, top_s, foot_s, ln, min_contrast, width_range_mm, strip_mm) for ln in cands]
     return SideEvidence(S, lines_top, props, face_w, None if props else "no straight edge along it", search_mm)
 
 
@@ -400,8 +415,8 @@ def with_outer_proposals(ev: SideEvidence, width: float, *, search_mm: float, mi
     if ev.reason is not None:
         return ev
     S = ev.samples
-    top = _fill_nan(S.top)
-    foot = _fill_nan(S.foot) if (S.foot is not None and ev.face_w > 0) else None
+    top = _Sums(_fill_nan(S.top), S)
+    foot = _Sums(_fill_nan(S.foot), S) if (S.foot is not None and ev.face_w > 0) else None
     have = [p.line for p in ev.proposals]
     new = [ln.shifted(-width) for ln in ev.lines_top]
     new = [ln for ln in _dedupe(new, max(2.0, 1.5 * S.dv)) if abs(ln.v0) <= search_mm
@@ -425,7 +440,7 @@ def _propose(ev: SideEvidence, top, foot, ln: Line, min_contrast, width_range, s
     dv = S.dv
     a, b = 1.5 * dv, 1.5 * dv + 6.0
     face_w = ev.face_w
-    St = _Sheared(top, S, ln)
+    St = top.along(ln)
     w_min = width_range[0]
     # the inner top edge: the profile's top face beyond it, the inner face (or the table) before
     (s_top,), (ag_top,) = St.steps(np.array([0.0]), a, min(b, face_w - a) if face_w > 0 else b, min(b, w_min - a))
@@ -439,7 +454,7 @@ def _propose(ev: SideEvidence, top, foot, ln: Line, min_contrast, width_range, s
         if np.isfinite(s_far) and np.sign(s_far) == np.sign(s_top) and abs(s_far) >= 0.5 * abs(s_top):
             base += e_top
     if foot is not None:
-        Sf = _Sheared(foot, S, ln)
+        Sf = foot.along(ln)
         (s_f,), (ag_f,) = Sf.steps(np.array([0.0]), a, b, min(b, face_w - a))
         contrast["foot"] = float(s_f)
         base += _edge_term(s_f, ag_f, min_contrast)

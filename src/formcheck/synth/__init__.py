@@ -23,7 +23,8 @@ class SceneOptions:
     kind : str
         ``"ideal"`` (clean table, sharp edges, no noise) or ``"realistic"``.
     profile_width_mm : float
-        Width of the shuttering profiles' top face.
+        Width of the shuttering profiles' top face (a design that states ``profile_width_mm``
+        overrides it).
     blur_px : float
         Optical blur (standard deviation), pixels.
     noise : float
@@ -116,13 +117,15 @@ def generate(design: Design, camera: Camera, deviations: Deviations = Deviations
         raise ValueError(f"unknown scene kind {options.kind!r}")
     image = np.full((H, W), to_linear(options.table_shade), np.float32)
     shades = {k: to_linear(v) for k, v in {**DEFAULT_SHADES, **options.shades}.items()}
-    faces = scene_faces(corners, design, camera, options.profile_width_mm, shades)
+    pw = getattr(design, "profile_width_mm", None)  # the design's, when it states one
+    pw = float(options.profile_width_mm if pw is None else pw)
+    faces = scene_faces(corners, design, camera, pw, shades)
     render_faces(image, faces, camera, options.blur_px)
     if markers is not None:
         _draw_markers_linear(image, camera, markers, options.blur_px)
     if options.noise > 0:
         image += rng.normal(0.0, options.noise, image.shape).astype(np.float32)
     img = encode_srgb(image)
-    truth["scene"] = {"kind": "ideal", "profile_width_mm": options.profile_width_mm, "blur_px": options.blur_px,
+    truth["scene"] = {"kind": "ideal", "profile_width_mm": pw, "blur_px": options.blur_px,
                       "noise": options.noise, "seed": options.seed, "encoding": "srgb"}
     return Scene(img, camera, design, truth)

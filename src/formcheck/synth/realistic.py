@@ -50,7 +50,7 @@ from scipy.special import ndtr
 
 from ..camera import Camera
 from ..design import SIDE_NAMES, Design, contour_sides
-from .render import encode_srgb, render_faces, table_coordinates, to_linear
+from .render import RayGrid, encode_srgb, render_faces, table_coordinates, to_linear
 from .scene import DEFAULT_SHADES, Face, scene_faces
 
 __all__ = ["RealisticOptions", "Occluder", "render_realistic", "FEATURES", "FINISHES"]
@@ -209,7 +209,7 @@ class RealisticOptions:
         Factor inside the profiles' shadow.
     profile_width_range_mm : (float, float) or None
         Width of each profile's top face, drawn per side, mm; None: ``SceneOptions.profile_width_mm``
-        for every side.
+        for every side. A design that states ``profile_width_mm`` gets that width on every side.
     profile_finish : bool
         Per-side finishes (below); off: the faces have ``SceneOptions.shades`` (defaults
         :data:`formcheck.synth.scene.DEFAULT_SHADES`), the same on every side.
@@ -733,8 +733,11 @@ def render_realistic(design: Design, camera: Camera, corners: dict, options, rng
     gfin = streams["finish"]
     if ro.profile_width_range_mm is not None:
         pw_s = np.array([_u(gfin, ro.profile_width_range_mm) for _ in range(4)])
+        pw_src = "range"
     else:
-        pw_s = np.full(4, float(options.profile_width_mm))
+        pw_s, pw_src = np.full(4, float(options.profile_width_mm)), "options"
+    if getattr(design, "profile_width_mm", None) is not None:  # the design states its profiles' width
+        pw_s, pw_src = np.full(4, float(design.profile_width_mm)), "design"
     blur = float(options.blur_px if ro.blur_px is None else ro.blur_px)
     aa = min(blur, 0.4)
     post_sigma = float(np.sqrt(max(blur * blur - aa * aa, 0.0)))
@@ -750,6 +753,7 @@ def render_realistic(design: Design, camera: Camera, corners: dict, options, rng
     opening_px = [_edge_polyline_px(camera, c, -t) for _, c in openings]
     extra: dict[str, Any] = {"kind": "realistic", "options": _options_dict(ro), "blur_px": blur,
                              "profile_width_mm": {SIDE_NAMES[i]: float(pw_s[i]) for i in range(4)},
+                             "profile_width_source": pw_src,
                              "seed": int(options.seed), "encoding": "srgb"}
     Cam = camera.centre_table_mm
     # which vertical faces the camera sees (as scene_faces decides)
@@ -830,6 +834,7 @@ def render_realistic(design: Design, camera: Camera, corners: dict, options, rng
 
     X, Y = table_coordinates(camera, 0.0, 8)
     ext = (float(X.min()) - 50, float(X.max()) + 50, float(Y.min()) - 50, float(Y.max()) + 50)
+    rays = RayGrid(camera, 8)  # interpolated pixel rays for the clutter (the formwork is exact)
 
     # ---------------------------------------------------------------- table
     g = streams["table"]
@@ -1100,7 +1105,7 @@ def render_realistic(design: Design, camera: Camera, corners: dict, options, rng
             if ok:
                 plot_faces.append(Face(_at_z(poly, 0.0), plot_lin, np.array([0, 0, -1.0]), "plotter"))
                 plot_info.append(info)
-        render_faces(img, plot_faces, camera, aa, texture=texture)
+        render_faces(img, plot_faces, camera, aa, texture=texture, rays=rays)
     extra["plotter_lines"] = plot_info
 
     # -------------------------------------------------------------- shadows
@@ -1201,7 +1206,7 @@ def render_realistic(design: Design, camera: Camera, corners: dict, options, rng
     # ---------------------------------------------------- fixed edge (faces)
     cam_beyond = bool(fixed_faces) and Cam[1] < extra["fixed_edge"]["y_mm"][1]
     if fixed_faces and not cam_beyond:  # behind the formwork as seen from the camera
-        render_faces(img, fixed_faces, camera, aa, texture=texture)
+        render_faces(img, fixed_faces, camera, aa, texture=texture, rays=rays)
 
     # -------------------------------------------------------------- magnets
     g = streams["magnets"]
@@ -1288,7 +1293,7 @@ def render_realistic(design: Design, camera: Camera, corners: dict, options, rng
             mag_info.append({"side": SIDE_NAMES[i], "on_top": False, "inside": True, "footprint_mm": foot.tolist(),
                              "z_mm": [0.0, -imh], "gap_mm": gap_i, "along_mm": s})
     extra["magnets"] = mag_info
-    render_faces(img, mag_low + mag_inner_back, camera, aa, texture=texture)
+    render_faces(img, mag_low + mag_inner_back, camera, aa, texture=texture, rays=rays)
 
     # ------------------------------------------------------------- formwork
     extra["missing_profile"] = ro.missing_profile if formwork else None
@@ -1309,10 +1314,10 @@ def render_realistic(design: Design, camera: Camera, corners: dict, options, rng
         # vertical faces, then the magnets standing in front of the inner faces (lower than the
         # profiles, so they never reach a top face), then the top faces
         render_faces(img, verticals, camera, aa, texture=texture)
-        render_faces(img, mag_inner_front, camera, aa, texture=texture)
+        render_faces(img, mag_inner_front, camera, aa, texture=texture, rays=rays)
         render_faces(img, tops, camera, aa, texture=texture)
     if fixed_faces and cam_beyond:  # the camera is beyond the fixed edge: it stands in front
-        render_faces(img, fixed_faces, camera, aa, texture=texture)
+        render_faces(img, fixed_faces, camera, aa, texture=texture, rays=rays)
 
     # --------------------------------------------------- embedded parts, rebar
     g = streams["embedded"]
@@ -1352,7 +1357,7 @@ def render_realistic(design: Design, camera: Camera, corners: dict, options, rng
             emb_faces += fs
             emb_info.append({"kind": kind, "centre_mm": c.tolist(), "size_mm": 2 * r, "height_mm": hgt})
     extra["embedded"] = emb_info
-    render_faces(img, emb_faces, camera, aa, texture=texture)
+    render_faces(img, emb_faces, camera, aa, texture=texture, rays=rays)
 
     g = streams["rebar"]
     bars, bar_faces = [], []
@@ -1417,7 +1422,7 @@ def render_realistic(design: Design, camera: Camera, corners: dict, options, rng
         # lower layer first, then the upper one
     extra["rebar"] = bars
     _render_bars(img, bar_faces, camera, aa, texture)
-    render_faces(img, mag_high, camera, aa, texture=texture)
+    render_faces(img, mag_high, camera, aa, texture=texture, rays=rays)
 
     # ------------------------------------------------------------ occluders
     g = streams["occluders"]

@@ -23,7 +23,7 @@ from scipy.special import ndtr
 from ..camera import Camera
 from .scene import Face
 
-__all__ = ["render_faces", "table_coordinates", "to_linear", "encode_srgb"]
+__all__ = ["render_faces", "table_coordinates", "to_linear", "encode_srgb", "RayGrid"]
 
 
 def to_linear(grey):
@@ -60,10 +60,43 @@ def _bbox(face: Face, camera: Camera, pad: float):
     return x0, x1, y0, y1
 
 
-def _plane_points(face: Face, camera: Camera, xs, ys):
+class RayGrid:
+    """Pixel rays (table frame) computed exactly every ``step_px`` pixels, bilinear in between.
+
+    Much cheaper than :meth:`Camera.rays_table` per pixel (no lens undistortion per pixel); the
+    rays are smooth functions of the pixel, so the interpolation error is far below 0.01 px for
+    a usual lens. For clutter (magnets, the fixed edge, feet, plotter lines), never for the
+    measured formwork edges.
+    """
+
+    def __init__(self, camera: Camera, step_px: int = 8):
+        W, H = camera.image_size
+        self.step = int(step_px)
+        xs = np.arange(0, W + 2 * self.step, self.step, dtype=float)
+        ys = np.arange(0, H + 2 * self.step, self.step, dtype=float)
+        gx, gy = np.meshgrid(xs, ys)
+        r = camera.rays_table(np.column_stack([gx.ravel(), gy.ravel()]))
+        self.grid = r.reshape(len(ys), len(xs), 3)
+
+    def rays(self, xs, ys) -> np.ndarray:
+        """Rays of the pixel box ``xs`` x ``ys`` (1-D arrays of pixel coordinates), (N, 3), row-major."""
+        st = self.step
+        ix = np.clip((np.asarray(xs) // st).astype(int), 0, self.grid.shape[1] - 2)
+        iy = np.clip((np.asarray(ys) // st).astype(int), 0, self.grid.shape[0] - 2)
+        fx = ((np.asarray(xs, float) - ix * st) / st)[None, :, None]
+        fy = ((np.asarray(ys, float) - iy * st) / st)[:, None, None]
+        g = self.grid
+        top = g[iy][:, ix] * (1 - fx) + g[iy][:, ix + 1] * fx
+        bot = g[iy + 1][:, ix] * (1 - fx) + g[iy + 1][:, ix + 1] * fx
+        return (top * (1 - fy) + bot * fy).reshape(-1, 3)
+
+
+def _plane_points(face: Face, camera: Camera, xs, ys, rays=None):
     gx, gy = np.meshgrid(xs, ys)
-    px = np.column_stack([gx.ravel(), gy.ravel()])
-    r = camera.rays_table(px)
+    if rays is not None:
+        r = rays.rays(xs, ys)
+    else:
+        r = camera.rays_table(np.column_stack([gx.ravel(), gy.ravel()]))
     C = camera.centre_table_mm
     v = face.vertices_mm
     nf = np.cross(v[1] - v[0], v[2] - v[0])
@@ -77,7 +110,7 @@ def _plane_points(face: Face, camera: Camera, xs, ys):
 
 
 def render_faces(image: np.ndarray, faces: list[Face], camera: Camera, blur_px: float = 0.6,
-                 texture=None) -> np.ndarray:
+                 texture=None, rays: RayGrid | None = None) -> np.ndarray:
     """Draw faces over an image (in order: later faces cover earlier ones).
 
     Parameters
@@ -90,6 +123,8 @@ def render_faces(image: np.ndarray, faces: list[Face], camera: Camera, blur_px: 
         Standard deviation of the edge blur, pixels.
     texture : callable, optional
         ``texture(face, P_table_mm (N, 3)) -> (N,)`` grey levels replacing ``face.shade``.
+    rays : RayGrid, optional
+        Interpolated pixel rays (faster, for clutter); default: exact rays for every pixel.
     """
     pad = 3.0 + 4.0 * blur_px
     for face in faces:
@@ -99,7 +134,7 @@ def render_faces(image: np.ndarray, faces: list[Face], camera: Camera, blur_px: 
         x0, x1, y0, y1 = bb
         xs = np.arange(x0, x1 + 1, dtype=float)
         ys = np.arange(y0, y1 + 1, dtype=float)
-        P, nf, bad, shape = _plane_points(face, camera, xs, ys)
+        P, nf, bad, shape = _plane_points(face, camera, xs, ys, rays)
         v = face.vertices_mm
         centroid = v.mean(axis=0)
         dmin = np.full(P.shape[0], np.inf)
