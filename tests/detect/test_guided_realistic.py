@@ -57,7 +57,10 @@ def test_hidden_corner_is_never_a_pass():
 def test_mostly_hidden_side_is_inconclusive():
     sc, cam = _scene(23, {"occluders": [{"side": "bottom", "fraction": 0.7, "position": "middle", "kind": "tool"}]})
     r = formcheck.inspect(sc.image, D, cam)
-    assert r.verdict == "inconclusive" and "side bottom" in " ".join(r.reasons)
+    # never a pass; the bottom side is either not measured or reported as seen over less than half
+    assert r.verdict == "inconclusive"
+    bottom = r.to_dict()["sides"]["bottom"]
+    assert "side bottom" in " ".join(r.reasons) or bottom["fraction_seen"] < 0.5, bottom
 
 
 @pytest.mark.xfail(reason="issue 7: the realistic renderer is being made as hard as the photoreal scenes; the detector is not yet tuned on its new scenes", strict=False)

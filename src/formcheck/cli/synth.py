@@ -166,6 +166,10 @@ def synth(outdir, width, height, thickness, offsets, rotations, placement, openi
     pl = _floats(placement, len(placement.split(",")), "--placement")
     if len(pl) not in (2, 3):
         raise click.BadParameter("--placement: dx,dy or dx,dy,deg")
+    if len(pl) == 3 and abs(pl[2]) > 45:
+        raise click.BadParameter(f"--placement: the rotation must be within ±45 degrees, got {pl[2]:g}")
+    if 0 < marker_mm < 10:
+        raise click.BadParameter(f"--markers: a marker is at least 10 mm (0: none), got {marker_mm:g}")
     offs, rots, tl, size = (_floats(offsets, 4, "--offsets"), _floats(rotations, 4, "--rotations"),
                             _floats(tilt, 2, "--tilt"), _size(image_size))
     if camera_height <= thickness:

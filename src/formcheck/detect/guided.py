@@ -34,7 +34,7 @@ How it works (``docs/detector.md`` explains the choices):
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import cv2
 import numpy as np
@@ -293,7 +293,7 @@ def _robust_line(u, v, ok, gsd):
     sm = np.convolve(r_in, np.ones(win) / win, mode="valid") if len(r_in) >= win else np.array([np.mean(r_in)])
     idx_ok = np.nonzero(ok)[0][inl]
     return {"beta": beta, "cov": cov, "rms": float(np.sqrt(np.mean(r_in**2))), "straight": float(np.max(np.abs(sm))),
-            "wander": float(np.sqrt(np.mean(sm**2))),
+            "wander": float(np.sqrt(np.mean(sm**2))), "u_in": ui,
             "inliers": idx_ok, "n": int(inl.sum()), "rho": rho, "resid": full_r,
             "off_line": _off_line_stretch(r[~inl], np.nonzero(~inl)[0], len(uu), sig)}
 
@@ -388,13 +388,14 @@ def detect(gray: np.ndarray, camera: Camera, design: Design, **params) -> Detect
                          f"±{p.coarse_search_mm:g} mm of the design position", diagnostics=diag)
     contours = {}
     diag["sides"] = {}
-    fine_width = _fine_width(gray, tr, camera, bands_of["outline"], sections["outline"], z, gsd, p)
+    img = _Img(gray, tr, camera, {})
+    fine_width = _fine_width(img, bands_of["outline"], sections["outline"], z, gsd, p)
     diag["profile_width_fine"] = None if fine_width is None else {"width_mm": fine_width[0], "std_mm": fine_width[1],
                                                                    "sides": fine_width[2]}
     if fine_width is None and width_design:
         fine_width = (float(width_design), 0.2, 1)  # as designed: a rolled profile's width to a few tenths
     for c in design.contours:
-        contours[c.id] = _measure_contour(gray, tr, camera, c, bands_of[c.id], sections[c.id], faces[c.id], z,
+        contours[c.id] = _measure_contour(img, c, bands_of[c.id], sections[c.id], faces[c.id], z,
                                           gsd, gsd_foot, fine_width if c.id == "outline" else None, p, diag)
     if all(sd.get("edges_used") is None for sd in diag["sides"]["outline"].values()):
         return Detection("guided", {}, reason="panel not found: no formwork edge measured on any side within "
@@ -405,7 +406,7 @@ def detect(gray: np.ndarray, camera: Camera, design: Design, **params) -> Detect
     return Detection("guided", contours, diagnostics=diag)
 
 
-def _measure_contour(gray, tr, camera, c: Contour, bands, sections, faces, z, gsd, gsd_foot, width, p, diag):
+def _measure_contour(img, c: Contour, bands, sections, faces, z, gsd, gsd_foot, width, p, diag):
     """Fine measurement and line fits of one contour's four sides."""
     names = ("top", "right", "bottom", "left")
     label = "panel" if c.id == "outline" else f"opening {c.id}"
@@ -416,7 +417,7 @@ def _measure_contour(gray, tr, camera, c: Contour, bands, sections, faces, z, gs
     side_diag = {}
     for i, band in enumerate(bands):
         name = names[i] if c.id == "outline" else f"{c.id} {names[i]}"
-        res = _measure_side(gray, tr, camera, band, sections[i], faces[i], z, gsd, gsd_foot, width, p)
+        res = _measure_side(img, band, sections[i], faces[i], z, gsd, gsd_foot, width, p)
         side_diag[names[i]] = res.diag
         if res.reason is not None:
             why = f"side {name}: {res.reason}"
@@ -448,6 +449,17 @@ def _measure_contour(gray, tr, camera, c: Contour, bands, sections, faces, z, gs
 
 
 @dataclass(frozen=True)
+class _Img:
+    """The image being measured: grey values, the camera's transfer curve, the camera, and the
+    fine fits made so far (the same edge is never fitted twice)."""
+
+    gray: np.ndarray
+    tr: Transfer
+    camera: Camera
+    fine_cache: dict
+
+
+@dataclass(frozen=True)
 class _SideResult:
     reason: str | None
     beta: np.ndarray | None = None  # (a, b) of v = a + b·u on the band of the inner top edge
@@ -459,37 +471,57 @@ class _SideResult:
     diag: dict | None = None
 
 
-def _fine_width(gray, tr, camera, bands, sections, z, gsd, p):
-    """The profile width measured finely on the sides where both top edges are clear: (median mm,
-    standard deviation of one profile's width mm, number of sides), or None.
+def _mid_var(fit, um) -> float:
+    """Variance of a fitted line's position at u = um: the fit's own, and the edge's local wander
+    averaged over 50 mm stretches (see _measure_side)."""
+    J = np.array([1.0, um])
+    span = max(float(np.ptp(fit["u_in"])), 1.0) if "u_in" in fit else 1.0
+    return float(J @ fit["cov"] @ J) + fit["wander"] ** 2 / max(span / 50.0, 1.0)
 
-    It carries a side whose inner top edge has no contrast from its outer top edge."""
-    ws = []
+
+def _fine_width(img, bands, sections, z, gsd, p):
+    """The profile width measured finely on the sides where both top edges are clear: (weighted
+    mean mm, standard deviation of one profile's width mm, number of sides), or None.
+
+    Each side's width is weighed by its variance (both edges' fits and wander); with three sides or
+    more, one that disagrees with the others' median by more than three of its own sigmas (or of
+    their spread) is left out. It carries a side whose inner top edge has no contrast from its
+    outer top edge, and steadies the sides where both are seen."""
+    ws, vs = [], []
     for band, sec in zip(bands, sections):
         if sec.line is None or sec.width_mm is None or not (sec.seen("top", 2 * p.min_contrast)
                                                              and sec.seen("outer", 2 * p.min_contrast)):
             continue
         got = []
+        um = 0.5 * band.length
         for line, s in ((sec.line, sec.polarity["top"]), (sec.line.shifted(sec.width_mm), sec.polarity["outer"])):
-            u, v, fit = _fine_two_pass(gray, tr, camera, band, z, gsd, line, s, p)
+            u, v, fit = _fine_two_pass(img, band, z, gsd, line, s, p)
             if fit is None or _fit_problem((u, v, fit, z, gsd), p) is not None:
                 break
-            a, b = fit["beta"]
-            got.append(a + b * 0.5 * band.length)
+            got.append((float(fit["beta"] @ [1.0, um]), _mid_var(fit, um)))
         if len(got) == 2:
-            ws.append(got[1] - got[0])
+            ws.append(got[1][0] - got[0][0])
+            vs.append(got[0][1] + got[1][1])
     if not ws:
         return None
-    w = np.array(ws)
-    spread = 1.4826 * float(np.median(np.abs(w - np.median(w)))) if len(w) >= 3 else float(np.ptp(w)) / 2
-    return float(np.median(w)), max(spread, 0.2), len(w)
+    w, var = np.array(ws), np.array(vs)
+    if len(w) >= 3:
+        med = float(np.median(w))
+        mad = 1.4826 * float(np.median(np.abs(w - med)))
+        keep = np.abs(w - med) <= 3.0 * np.maximum(np.sqrt(var), mad)
+        w, var = w[keep], var[keep]
+    wt = 1.0 / var
+    mean = float(np.sum(wt * w) / np.sum(wt))
+    formal = float(np.sqrt(1.0 / np.sum(wt)))
+    spread = float(np.sqrt(np.sum(wt * (w - mean) ** 2) / np.sum(wt))) if len(w) >= 2 else 0.0
+    return mean, max(spread * np.sqrt(len(w)), formal * np.sqrt(len(w)), 0.2), len(w)
 
 
 #: Weight of the outer top edge (less the width) beside the inner top edge when both are clean.
 OUTER_WEIGHT = 0.33
 
 
-def _measure_side(gray, tr, camera, band: Band, sec: Section, face, z, gsd, gsd_foot, width, p) -> _SideResult:
+def _measure_side(img, band: Band, sec: Section, face, z, gsd, gsd_foot, width, p) -> _SideResult:
     """Measure one side on the edge(s) its cross-section identified."""
     P, face_px = face
     d = {"contrast": {k: round(float(v), 3) for k, v in sec.contrast.items() if np.isfinite(v)},
@@ -515,7 +547,7 @@ def _measure_side(gray, tr, camera, band: Band, sec: Section, face, z, gsd, gsd_
         zr = 0.0 if r == "foot" else z
         line = sec.line.shifted(sec.width_mm) if r == "outer" else sec.line
         g = gsd_foot if r == "foot" else gsd
-        u, v, fit = _fine_two_pass(gray, tr, camera, band, zr, g, line, sec.polarity[r], p)
+        u, v, fit = _fine_two_pass(img, band, zr, g, line, sec.polarity[r], p)
         if fit is not None:
             fits[r] = (u, v, fit, zr, g)
     um = 0.5 * band.length
@@ -551,10 +583,14 @@ def _measure_side(gray, tr, camera, band: Band, sec: Section, face, z, gsd, gsd_
         # both edges of the top face seen cleanly: their mean, less half the width, cancels what shifts
         # the two edges of one face apart or together (rounded or worn edges, a highlight, blur)
         fo = clean["outer"][2]
-        wo = OUTER_WEIGHT
+        # weights by variance (the outer edge's own, and the width's), the outer one at most OUTER_WEIGHT
+        um = 0.5 * band.length
+        var_t = _mid_var(fit, um)
+        var_o = _mid_var(fo, um) + width[1] ** 2 / max(width[2], 1)
+        wo = min(OUTER_WEIGHT, var_t / (var_t + var_o))
         beta = (1 - wo) * beta + wo * (np.asarray(fo["beta"], float) - [width[0], 0.0])
         cov = (1 - wo) ** 2 * cov + wo**2 * np.asarray(fo["cov"], float)
-        # the median width's own uncertainty (the profiles' spread over the sides that gave it)
+        # the width's own uncertainty (the profiles' spread over the sides that gave it)
         cov[0, 0] += (wo * width[1] / np.sqrt(max(width[2], 1))) ** 2
         fit = {**fit, "straight": max(fit["straight"], fo["straight"]),
                "wander": float(np.sqrt(0.5 * (fit["wander"] ** 2 + fo["wander"] ** 2)))}
@@ -581,35 +617,48 @@ def _measure_side(gray, tr, camera, band: Band, sec: Section, face, z, gsd, gsd_
         notes.append(f"its inner face is seen nearly edge-on ({face_px:.1f} px wide); uncertainty raised by "
                      f"{2 * bias:.2f} mm")
     if "top" in fits and "foot" in fits and all(_fit_problem(fits[r], p) is None for r in ("top", "foot")):
-        d["height"] = _profile_height(camera, band, fits["top"][2], fits["foot"][2], z)
+        d["height"] = _profile_height(img.camera, band, fits["top"][2], fits["foot"][2], z)
     inl = fit["inliers"]
     reach = p.corner_reach * band.length + p.end_margin_mm
     ends = (bool(u[inl].min() <= reach), bool(u[inl].max() >= band.length - reach))
     P3 = band.start + u[inl][:, None] * band.d + v[inl][:, None] * band.m
-    pts = camera.project(to_3d(P3[:: max(1, len(P3) // 400)], zr))
+    pts = img.camera.project(to_3d(P3[:: max(1, len(P3) // 400)], zr))
     return _SideResult(None, beta, cov, _stats(fit, len(u)), ends, pts, tuple(notes), d)
 
 
-def _fine_two_pass(gray, tr, camera, band, z, gsd, line: Line, s: int, p: GuidedParams):
+def _fine_two_pass(img: "_Img", band, z, gsd, line: Line, s: int, p: GuidedParams):
     """Fine points and robust line: a first pass in a window twice as wide follows the edge where the
     coarse line's angle is a little off; the second pass measures in the normal window around the
-    first pass's line."""
+    first pass's line. Results are kept in ``img.fine_cache`` (the width pass and the side's
+    measurement fit the same edges)."""
+    key = (band.start.tobytes(), band.d.tobytes(), float(z), round(line.v0, 9), round(line.slope, 12), s)
+    hit = img.fine_cache.get(key)
+    if hit is not None:
+        return hit
+    gray, tr, camera = img.gray, img.tr, img.camera
     h = p.fine_halfwidth_mm or max(3.0, 2.5 * coarse_step_mm(gsd) + 1.0)
     coarse = line
     h1 = max(2 * h, 8.0)
-    u, v, ok = _fine_side(gray, tr, camera, band, z, gsd, line, s, p, halfwidth_mm=h1)
-    fit = _robust_line(u, v, ok, gsd)
-    if fit is not None and fit["n"] >= p.min_points:
-        a, b = fit["beta"]
-        line = Line(float(a + b * line.u_c), float(b), line.u_c)
     u, v, ok = _fine_side(gray, tr, camera, band, z, gsd, line, s, p)
     fit = _robust_line(u, v, ok, gsd)
+    if fit is None or _fit_problem((u, v, fit, z, gsd), p) is not None:
+        # the coarse line's angle may be a little off: follow the edge in a wider window first
+        u, v, ok = _fine_side(gray, tr, camera, band, z, gsd, line, s, p, halfwidth_mm=h1)
+        fit = _robust_line(u, v, ok, gsd)
+    if fit is not None and fit["n"] >= p.min_points:
+        # measure again in a window centred on the fitted edge: the samples then lie symmetric about
+        # the edge, and the peak interpolation's phase error (0.01-0.02 px) cancels
+        a, b = fit["beta"]
+        line = Line(float(a + b * line.u_c), float(b), line.u_c)
+        u, v, ok = _fine_side(gray, tr, camera, band, z, gsd, line, s, p)
+        fit = _robust_line(u, v, ok, gsd)
     if fit is not None:
         # the fine line may follow the edge a little off the coarse one, never wander to another edge
         ui = u[fit["inliers"]]
         a, b = fit["beta"]
         if np.any(np.abs(a + b * ui - coarse.at(ui)) > h1):
-            return u, v, None
+            fit = None
+    img.fine_cache[key] = (u, v, fit)
     return u, v, fit
 
 

@@ -271,60 +271,51 @@ class _Sums:
     """A band's cumulative sums over rows, so that the mean level between any two lines parallel
     to a given one is two look-ups per column (row k covers rows k - 0.5 .. k + 0.5)."""
 
+    #: Columns used for scores: medians over this many columns along a side are robust enough.
+    MAX_COLS = 64
+
     def __init__(self, L: np.ndarray, S: SideSamples):
-        self.L = L
+        stride = int(np.ceil(L.shape[1] / self.MAX_COLS))
+        L = L[:, ::stride]
+        self.u = S.u[::stride]
         self.S = S
-        self.C = np.vstack([np.zeros((1, L.shape[1])), np.cumsum(L, axis=0)])
-
-    def along(self, ln: Line) -> "_Sheared":
-        return _Sheared(self, ln)
-
-
-class _Sheared:
-    """A band seen along a line: the step across any parallel line, at offset ``t`` mm, as the
-    difference of window means beyond and before it (median over columns)."""
-
-    def __init__(self, sums: _Sums, ln: Line):
-        S = sums.S
-        self.sums = sums
         self.dv = S.dv
-        self.base = (ln.at(S.u) - S.v[0]) / S.dv  # fractional row of the line in each column
-        self.nv = sums.L.shape[0]
+        self.nv = L.shape[0]
+        # float32: the sums of a few hundred log levels keep 1e-4 of a step, far below min_contrast
+        self.C = np.vstack([np.zeros((1, L.shape[1])), np.cumsum(L, axis=0)]).astype(np.float32)
+        self.Cf = self.C.ravel()
+        self.cols = np.arange(L.shape[1])
 
     def _integral(self, x: np.ndarray) -> np.ndarray:
-        """Integral of the band from its first row's lower edge to row position x, shape of x."""
-        y = np.clip(x + 0.5, 0.0, self.nv - 1e-9)
-        i0 = np.floor(y).astype(int)
+        """Integral of the band from its first row's lower edge to row position x (..., Nu)."""
+        y = np.clip(x + np.float32(0.5), 0.0, self.nv - 1e-3)
+        i0 = y.astype(np.intp)
         f = y - i0
-        cols = np.arange(x.shape[-1])
-        C = self.sums.C
-        return C[i0, cols] + f * (C[np.minimum(i0 + 1, self.nv), cols] - C[i0, cols])
+        flat = i0 * self.C.shape[1] + self.cols  # row i0 + 1 <= nv always: C has nv + 1 rows
+        c0 = np.take(self.Cf, flat)
+        return c0 + f * (np.take(self.Cf, flat + self.C.shape[1]) - c0)
 
-    def steps(self, t_mm, a_mm: float, b_in_mm, b_out_mm) -> tuple[np.ndarray, np.ndarray]:
-        """Median step (level beyond minus level before) across the lines at offsets ``t_mm``, with
-        windows from ``a_mm`` to ``b_in_mm`` before and ``a_mm`` to ``b_out_mm`` beyond, and the
-        fraction of columns that agree (same sign, at least half the size). NaN where a window
+    def steps(self, B: np.ndarray, t_mm, a_mm: float, b_in_mm, b_out_mm) -> tuple[np.ndarray, np.ndarray]:
+        """Median step (level beyond minus level before) across lines at offsets ``t_mm`` from each
+        line of ``B`` (rows per column, shape (n_lines, Nu)), with windows from ``a_mm`` to
+        ``b_in_mm`` before and ``a_mm`` to ``b_out_mm`` beyond, and the fraction of columns that
+        agree (same sign, at least half the size); shapes (n_lines, n_t). NaN where a window
         leaves the band."""
         t = np.atleast_1d(np.asarray(t_mm, float))
         dv = self.dv
         a = a_mm / dv
         bi = np.maximum(a + 1.0, np.broadcast_to(np.asarray(b_in_mm, float), t.shape) / dv)
         bo = np.maximum(a + 1.0, np.broadcast_to(np.asarray(b_out_mm, float), t.shape) / dv)
-        p = self.base[None, :] + (t / dv)[:, None]  # (n_t, Nu)
-        lo0, hi1 = p - bi[:, None], p + bo[:, None]
-        ok = (lo0.min(axis=1) >= -0.5) & (hi1.max(axis=1) <= self.nv - 0.5)
-        med = np.full(len(t), np.nan)
-        agree = np.zeros(len(t))
-        if not ok.any():
-            return med, agree
-        p, lo0, hi1, bi_, bo_ = p[ok], lo0[ok], hi1[ok], bi[ok][:, None], bo[ok][:, None]
-        hi = (self._integral(hi1) - self._integral(p + a)) / (bo_ - a)
-        lo = (self._integral(p - a) - self._integral(lo0)) / (bi_ - a)
+        p = (B[:, None, :] + (t / dv)[None, :, None]).astype(np.float32)  # (n_l, n_t, Nu)
+        lo0 = p - bi[None, :, None]
+        hi1 = p + bo[None, :, None]
+        ok = (lo0.min(axis=2) >= -0.5) & (hi1.max(axis=2) <= self.nv - 0.5)
+        hi = (self._integral(hi1) - self._integral(p + a)) / (bo - a)[None, :, None]
+        lo = (self._integral(p - a) - self._integral(lo0)) / (bi - a)[None, :, None]
         d = hi - lo
-        m = np.median(d, axis=1)
-        med[ok] = m
-        agree[ok] = np.mean((np.sign(d) == np.sign(m)[:, None]) & (np.abs(d) >= 0.5 * np.abs(m)[:, None]), axis=1)
-        return med, agree
+        m = np.median(d, axis=2)
+        agree = np.mean((np.sign(d) == np.sign(m)[..., None]) & (np.abs(d) >= 0.5 * np.abs(m)[..., None]), axis=2)
+        return np.where(ok, m, np.nan), np.where(ok, agree, 0.0)
 
 
 def _fill_nan(L: np.ndarray) -> np.ndarray:
@@ -397,7 +388,7 @@ def gather(S: SideSamples, *, search_mm: float, max_angle_deg: float, min_contra
     cands = _dedupe([c for c in cands if abs(c.v0) <= search_mm], max(2.0, 1.5 * dv))
     ev = SideEvidence(S, lines_top, [], face_w, search_mm=search_mm)
     top_s, foot_s = _Sums(top, S), (None if foot is None else _Sums(foot, S))
-    props = [_propose(ev, top_s, foot_s, ln, min_contrast, width_range_mm, strip_mm) for ln in cands]
+    props = _propose_all(ev, top_s, foot_s, cands, min_contrast, width_range_mm, strip_mm)
     return SideEvidence(S, lines_top, props, face_w, None if props else "no straight edge along it", search_mm)
 
 
@@ -421,58 +412,71 @@ def with_outer_proposals(ev: SideEvidence, width: float, *, search_mm: float, mi
     new = [ln.shifted(-width) for ln in ev.lines_top]
     new = [ln for ln in _dedupe(new, max(2.0, 1.5 * S.dv)) if abs(ln.v0) <= search_mm
            and all(abs(ln.v0 - h.v0) > max(2.0, 1.5 * S.dv) for h in have)]
-    props = ev.proposals + [_propose(ev, top, foot, ln, min_contrast, width_range_mm, strip_mm) for ln in new]
+    props = ev.proposals + _propose_all(ev, top, foot, new, min_contrast, width_range_mm, strip_mm)
     return SideEvidence(S, ev.lines_top, props, ev.face_w, ev.reason, ev.search_mm)
 
 
-def _edge_term(step: float, agree: float, min_contrast: float) -> float:
-    """What one predicted edge adds to a proposal's score: about 1 when it is there along the whole
-    side, whatever its contrast (a glossy top may be barely brighter than its face), 0 when not."""
-    if not np.isfinite(step) or abs(step) < min_contrast or agree < 0.5:
-        return 0.0
-    return float(agree * (0.7 + 0.3 * min(abs(step) / 0.5, 1.0)))
+#: Widths are tried every WIDTH_STEP coarse steps (the step windows reach a few mm either way).
+WIDTH_STEP = 2
 
 
-def _propose(ev: SideEvidence, top, foot, ln: Line, min_contrast, width_range, strip_mm) -> Proposal:
-    """Score a proposed inner top edge: the edges found where the model puts the profile's edges,
-    less the edges found inside its top face, which the model says is plain."""
+def _edge_terms(step: np.ndarray, agree: np.ndarray, min_contrast: float) -> np.ndarray:
+    """What a predicted edge adds to a proposal's score, element-wise: about 1 when it is there
+    along the whole side, whatever its contrast (a glossy top may be barely brighter than its
+    face), 0 when it is not."""
+    ok = np.isfinite(step) & (np.abs(np.nan_to_num(step)) >= min_contrast) & (agree >= 0.5)
+    return np.where(ok, agree * (0.7 + 0.3 * np.minimum(np.abs(np.nan_to_num(step)) / 0.5, 1.0)), 0.0)
+
+
+def _propose_all(ev: SideEvidence, top: "_Sums", foot, lines: list, min_contrast, width_range, strip_mm) -> list:
+    """Score proposed inner top edges (all of a side's at once): the edges found where the model puts
+    the profile's edges, less the edges found inside its top face, which the model says is plain."""
+    if not lines:
+        return []
     S = ev.samples
     dv = S.dv
     a, b = 1.5 * dv, 1.5 * dv + 6.0
     face_w = ev.face_w
-    St = top.along(ln)
     w_min = width_range[0]
+    B = np.array([(ln.at(top.u) - S.v[0]) / dv for ln in lines])  # (n_p, Nu) row of each line per column
+    zero = np.zeros(1)
     # the inner top edge: the profile's top face beyond it, the inner face (or the table) before
-    (s_top,), (ag_top,) = St.steps(np.array([0.0]), a, min(b, face_w - a) if face_w > 0 else b, min(b, w_min - a))
-    contrast = {"top": float(s_top)}
-    base = 0.0
-    e_top = _edge_term(s_top, ag_top, min_contrast)
-    if e_top > 0:
-        # the top face holds its level for a while (a painted line, a bar, a crack does not)
-        hold = max(2 * dv, min(strip_mm, w_min - 3.0))
-        (s_far,), _ = St.steps(np.array([0.0]), hold - dv, b, hold)
-        if np.isfinite(s_far) and np.sign(s_far) == np.sign(s_top) and abs(s_far) >= 0.5 * abs(s_top):
-            base += e_top
+    s_top, ag_top = top.steps(B, zero, a, min(b, face_w - a) if face_w > 0 else b, min(b, w_min - a))
+    s_top, ag_top = s_top[:, 0], ag_top[:, 0]
+    e_top = _edge_terms(s_top, ag_top, min_contrast)
+    # the top face holds its level for a while (a painted line, a bar, a crack does not)
+    hold = max(2 * dv, min(strip_mm, w_min - 3.0))
+    s_far, _ = top.steps(B, zero, hold - dv, b, hold)
+    s_far = s_far[:, 0]
+    holds = np.isfinite(s_far) & (np.sign(s_far) == np.sign(s_top)) & (np.abs(s_far) >= 0.5 * np.abs(s_top))
+    base = np.where(holds, e_top, 0.0)
+    s_f = None
     if foot is not None:
-        Sf = foot.along(ln)
-        (s_f,), (ag_f,) = Sf.steps(np.array([0.0]), a, b, min(b, face_w - a))
-        contrast["foot"] = float(s_f)
-        base += _edge_term(s_f, ag_f, min_contrast)
-    widths = np.arange(width_range[0], width_range[1] + 1e-9, dv)
-    s_o, ag_o = St.steps(widths, a, np.minimum(b, widths - a), b)
-    wgt = np.array([_edge_term(x, g, min_contrast) for x, g in zip(s_o, ag_o)])
+        s_f, ag_f = foot.steps(B, zero, a, b, min(b, face_w - a))
+        s_f = s_f[:, 0]
+        base = base + _edge_terms(s_f, ag_f[:, 0], min_contrast)
+    # the outer top edge, for every width
+    widths = np.arange(width_range[0], width_range[1] + 1e-9, WIDTH_STEP * dv)
+    s_o, ag_o = top.steps(B, widths, a, np.minimum(b, widths - a), b)
+    wgt = _edge_terms(s_o, ag_o, min_contrast)
     # edges inside the top face (between the two top edges, clear of both): the running maximum
     # of the step across lines from 3a in, for every width
-    t_in = np.arange(3 * a, width_range[1], dv)
-    s_in, _ = St.steps(t_in, dv, dv + 3.0, dv + 3.0)
-    run = np.maximum.accumulate(np.nan_to_num(np.abs(s_in)))
+    t_in = np.arange(3 * a, width_range[1], WIDTH_STEP * dv)
+    s_in, _ = top.steps(B, t_in, dv, dv + 3.0, dv + 3.0)
+    run = np.maximum.accumulate(np.nan_to_num(np.abs(s_in)), axis=1)
     k_end = np.searchsorted(t_in, widths - 3 * a, side="right") - 1
-    inside = np.where(k_end >= 0, run[np.clip(k_end, 0, len(run) - 1)], 0.0)
-    ref = np.minimum(abs(np.nan_to_num(s_top)), np.abs(np.nan_to_num(s_o)))
+    inside = np.where(k_end[None, :] >= 0, run[:, np.clip(k_end, 0, len(t_in) - 1)], 0.0)
+    ref = np.minimum(np.abs(np.nan_to_num(s_top))[:, None], np.abs(np.nan_to_num(s_o)))
     pen = np.where(inside > np.maximum(2 * min_contrast, 0.6 * ref), 1.0, 0.0)
-    # the panel is placed near its design position: a weak prior, 0.5 at the search's end
-    prior = -0.5 * (ln.v0 / ev.search_mm) ** 2
-    return Proposal(ln, base, contrast, widths, s_o, wgt - pen, prior)
+    out = []
+    for k, ln in enumerate(lines):
+        contrast = {"top": float(s_top[k])}
+        if s_f is not None:
+            contrast["foot"] = float(s_f[k])
+        # the panel is placed near its design position: a weak prior, 0.5 at the search's end
+        prior = -0.5 * (ln.v0 / ev.search_mm) ** 2
+        out.append(Proposal(ln, float(base[k]), contrast, widths, s_o[k], wgt[k] - pen[k], prior))
+    return out
 
 
 def learn_width(sides: list[SideEvidence], tol: float) -> float | None:

@@ -208,8 +208,11 @@ class RealisticOptions:
     profile_shadow_darkening : (float, float)
         Factor inside the profiles' shadow.
     profile_width_range_mm : (float, float) or None
-        Width of each profile's top face, drawn per side, mm; None: ``SceneOptions.profile_width_mm``
-        for every side. A design that states ``profile_width_mm`` gets that width on every side.
+        Width of the profiles' top face, drawn once per pallet (the profiles of one shuttering
+        system), mm; None: ``SceneOptions.profile_width_mm``. A design that states
+        ``profile_width_mm`` gets that width on every side.
+    profile_width_per_side : bool
+        Draw the width per side instead (a pallet shuttered with mixed profile types).
     profile_finish : bool
         Per-side finishes (below); off: the faces have ``SceneOptions.shades`` (defaults
         :data:`formcheck.synth.scene.DEFAULT_SHADES`), the same on every side.
@@ -331,6 +334,7 @@ class RealisticOptions:
     profile_shadow_inset_mm: Range = (3.0, 20.0)
     profile_shadow_darkening: Range = (0.3, 0.6)
     profile_width_range_mm: Range | None = (40.0, 80.0)
+    profile_width_per_side: bool = False
     profile_finish: bool = True
     profile_finishes: tuple[str, ...] = ("bare", "oiled", "painted", "worn")
     profile_gloss_probability: float | None = None
@@ -733,7 +737,9 @@ def render_realistic(design: Design, camera: Camera, corners: dict, options, rng
     gfin = streams["finish"]
     if ro.profile_width_range_mm is not None:
         pw_s = np.array([_u(gfin, ro.profile_width_range_mm) for _ in range(4)])
-        pw_src = "range"
+        if not ro.profile_width_per_side:
+            pw_s[:] = pw_s[0]
+        pw_src = "range, per side" if ro.profile_width_per_side else "range"
     else:
         pw_s, pw_src = np.full(4, float(options.profile_width_mm)), "options"
     if getattr(design, "profile_width_mm", None) is not None:  # the design states its profiles' width
