@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: install demo test bench validate clean
+.PHONY: install demo test fuzz bench validate clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -19,6 +19,11 @@ demo: $(STAMP)
 
 test: $(STAMP)
 	$(BIN)/python -m pytest -n 2 -q
+
+# the fuzz suite's long run (about 10 000 cases; `make test` runs a few hundred per format):
+# FORMCHECK_FUZZ selects the hypothesis profile of tests/fuzz/fuzzkit.py
+fuzz: $(STAMP)
+	FORMCHECK_FUZZ=long $(BIN)/python -m pytest -n 2 -q -p no:cacheprovider tests/fuzz
 
 # speed and accuracy figures into docs/benchmarks.md; includes the full validation runs when present
 bench: $(STAMP)

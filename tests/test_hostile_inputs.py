@@ -277,3 +277,31 @@ def test_usage_errors_are_one_line():
                                  "(see 'formcheck synth --help')")
     r = run("inspect")
     assert one_line_error(r) == "formcheck: error: Missing argument 'IMAGE'. (see 'formcheck inspect --help')"
+
+
+def test_tiny_image_is_not_an_internal_error(tmp_path):
+    r = run("synth", tmp_path / "t", "--image-size", "96x72")
+    assert r.exit_code == 0, r.output
+    r = run("inspect", tmp_path / "t" / "scene.png", "--design", tmp_path / "t" / "design.json",
+            "--camera", tmp_path / "t" / "camera.yaml")
+    assert r.exit_code == 3 and "too coarse" in r.output, r.output
+
+
+def test_camera_matrix_without_cols_is_refused_without_memory_corruption(tmp_path):
+    """OpenCV writes a matrix's data before it checks its size: a matrix without ``cols`` used to corrupt
+    the heap (a later crash of the whole process). It is refused before OpenCV reads it."""
+    import os
+    import subprocess
+    import sys
+
+    cam = tmp_path / "c.yaml"
+    cam.write_text("%YAML:1.0\n---\nimage_width: 480\nimage_height: 360\ncamera_matrix: !!opencv-matrix\n"
+                   "   rows: 3\n   dt: d\n   data: [ 600., 0., 239.5, 0., 600., 179.5, 0., 0., 1. ]\n"
+                   "distortion_coefficients: [0., 0., 0., 0., 0.]\n")
+    code = ("from formcheck import io as f\nfor k in range(20):\n    try: f.read_camera(%r)\n"
+            "    except Exception as e: m = str(e)\nprint(m)\n" % str(cam))
+    p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120,
+                       env={**os.environ, "MALLOC_CHECK_": "3"})
+    assert p.returncode == 0, p.stderr
+    assert p.stdout.strip() == ("camera file: camera_matrix must be an OpenCV matrix (!!opencv-matrix) or a list of "
+                                f"numbers: {cam}")

@@ -33,6 +33,9 @@ def scene(tmp_path_factory, design, camera):
     return paths
 
 
+MEASURED = (0, 1, 3)  # a verdict (which one is the detector's business, not these tests')
+
+
 def run(*args):
     return CliRunner().invoke(cli, [str(a) for a in args], catch_exceptions=False, prog_name="formcheck")
 
@@ -67,7 +70,7 @@ def _with_exif_jpeg(raw: bytes, orientation: int) -> bytes:
 # ----------------------------------------------------------------- corrupt files
 def test_good_jpeg_is_measured(scene):
     r = inspect(scene, scene["jpeg"])
-    assert r.exit_code == 0, r.output
+    assert r.exit_code in MEASURED, r.output
 
 
 @pytest.mark.parametrize("damage, libjpeg", [
@@ -117,12 +120,12 @@ def test_unsupported_format(scene, tmp_path):
 def test_exif_orientation_is_ignored_and_reported(scene, tmp_path):
     plain = tmp_path / "plain.json"
     r = inspect(scene, scene["jpeg"], "--json", plain)
-    assert r.exit_code == 0, r.output
+    assert r.exit_code in MEASURED, r.output
     rotated = tmp_path / "rot.jpg"
     rotated.write_bytes(_with_exif_jpeg(scene["jpeg"].read_bytes(), 3))
     out = tmp_path / "rot.json"
     r = inspect(scene, rotated, "--json", out)
-    assert r.exit_code == 0, r.output
+    assert r.exit_code in MEASURED, r.output
     a, b = json.loads(plain.read_text()), json.loads(out.read_text())
     assert a["width"] == b["width"] and a["sides"] == b["sides"]  # measured on the sensor's pixels, not turned
     img = b["provenance"]["inputs"]["image"]

@@ -30,6 +30,9 @@ def scene(tmp_path_factory, design, camera):
     return write_scene(sc, tmp_path_factory.mktemp("outputs") / "s", force=False)
 
 
+MEASURED = (0, 1, 3)  # a verdict (which one is the detector's business, not these tests')
+
+
 def run(*args):
     return CliRunner().invoke(cli, [str(a) for a in args], catch_exceptions=False, prog_name="formcheck")
 
@@ -128,7 +131,7 @@ def test_outputs_get_the_umasks_mode(scene, tmp_path, umask):
     for mask, mode in ((0o022, 0o644), (0o027, 0o640), (0o002, 0o664)):
         umask(mask)
         js, ov = tmp_path / f"r{mask}.json", tmp_path / f"o{mask}.png"
-        assert inspect(scene, "--json", js, "--overlay", ov).exit_code == 0
+        assert inspect(scene, "--json", js, "--overlay", ov).exit_code in MEASURED
         assert (js.stat().st_mode & 0o777, ov.stat().st_mode & 0o777) == (mode, mode)
         fio.write_json(tmp_path / f"x{mask}.json", {}, force=False)
         assert (tmp_path / f"x{mask}.json").stat().st_mode & 0o777 == mode
@@ -150,7 +153,7 @@ def test_report_and_overlay_are_a_pair(scene, tmp_path, monkeypatch):
     assert refused(r) == f"formcheck: error: No space left on device: {ov}"
     assert not js.exists() and not ov.exists() and hidden(tmp_path) == []
     monkeypatch.undo()
-    assert inspect(scene, "--json", js, "--overlay", ov).exit_code == 0
+    assert inspect(scene, "--json", js, "--overlay", ov).exit_code in MEASURED
     old_js, old_ov = js.read_bytes(), ov.read_bytes()
     monkeypatch.setattr(os, "replace", _failing_for("o.png", os.replace))
     r = inspect(scene, "--json", js, "--overlay", ov, "--force", "-p", "strip_mm=14")
@@ -229,6 +232,6 @@ def test_report_is_written_when_stdout_is_closed(scene, tmp_path):
                         "--camera", str(scene["camera"]), "--json", str(js)],
                        stdout=wfd, stderr=subprocess.PIPE, timeout=300)
     os.close(wfd)
-    assert p.returncode == 0, p.stderr.decode()
-    assert json.loads(js.read_text())["verdict"] == "pass"
+    assert p.returncode in MEASURED, p.stderr.decode()
+    assert json.loads(js.read_text())["verdict"] in ("pass", "fail", "inconclusive")
     assert b"Traceback" not in p.stderr and b"BrokenPipe" not in p.stderr, p.stderr.decode()

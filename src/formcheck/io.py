@@ -166,9 +166,6 @@ def check_output(path, force: bool = False, inputs=(), image: bool = False) -> P
     except OSError as exc:  # a parent that is a file, a name too long, ...
         raise InputError(f"cannot write {p}: {exc.strerror}") from None
     if st is not None:
-        for i in inputs:
-            if i is not None and os.path.exists(i) and os.path.samefile(p, i):
-                raise OutputExistsError(f"refusing to overwrite an input file: {p}")
         if stat.S_ISLNK(st.st_mode):
             raise OutputExistsError(f"output path is a symbolic link: {p} (formcheck neither writes through "
                                     "nor replaces links, even with --force)")
@@ -176,6 +173,9 @@ def check_output(path, force: bool = False, inputs=(), image: bool = False) -> P
             raise OutputExistsError(f"output path is a directory: {p}")
         if not stat.S_ISREG(st.st_mode):
             raise OutputExistsError(f"output path is not a regular file (a device, pipe or socket): {p}")
+        for i in inputs:
+            if i is not None and os.path.exists(i) and os.path.samefile(p, i):
+                raise OutputExistsError(f"refusing to overwrite an input file: {p}")
         if not force:
             raise OutputExistsError(f"output file exists: {p} (use --force to replace it)")
     anc = p.absolute().parent
@@ -216,18 +216,24 @@ class _Staged:
     """
 
     _FLAGS = os.O_WRONLY | getattr(os, "O_CLOEXEC", 0)
+    #: False once linking an unnamed file failed (a sandbox or file system without it): named files then
+    unnamed_ok = True
 
     def __init__(self, p: Path, data: bytes):
         self.path, self.data, self.fd, self.tmp = p, data, None, None
-        if hasattr(os, "O_TMPFILE"):
+        if hasattr(os, "O_TMPFILE") and _Staged.unnamed_ok:
             try:
                 self.fd = os.open(p.parent, os.O_TMPFILE | self._FLAGS, 0o666)  # the umask applies
             except OSError:
                 self.fd = None
-        if self.fd is None:
-            self._named_copy()
-        else:
-            self._fill()
+        try:
+            if self.fd is None:
+                self._named_copy()
+            else:
+                self._fill()
+        except BaseException:  # not staged yet: nobody else would remove it
+            self.close()
+            raise
 
     def _fill(self) -> None:
         view = memoryview(self.data)
@@ -241,8 +247,8 @@ class _Staged:
             os.close(self.fd)
             self.fd = None
         tmp = _tmp_name(self.path)
+        self.tmp = tmp  # set first: whatever happens next, close() removes it
         self.fd = os.open(tmp, os.O_CREAT | os.O_EXCL | self._FLAGS, 0o600)
-        self.tmp = tmp
         os.fchmod(self.fd, 0o666 & ~_umask())
         self._fill()
 
@@ -253,6 +259,7 @@ class _Staged:
         except FileExistsError:
             raise
         except OSError:  # no /proc, or a file system that cannot link an unnamed file
+            _Staged.unnamed_ok = False
             return False
 
     def link(self, dst: Path) -> None:
@@ -309,6 +316,29 @@ def _regular_or_absent(p: Path) -> bool:
     return True
 
 
+class Terminated(KeyboardInterrupt):
+    """SIGTERM received while files were being written: raised there, so that the cleanup runs."""
+
+
+def _on_sigterm(signum, frame):
+    raise Terminated()
+
+
+def _sigterm_raises():
+    """While files are written, SIGTERM raises :class:`Terminated` (a KeyboardInterrupt), so that
+    temporary files are removed as on Ctrl-C. Returns the previous handler (None: unchanged).
+    Elsewhere SIGTERM keeps its default: immediate, with nothing to clean up."""
+    import signal
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():
+        return None
+    try:
+        return signal.signal(signal.SIGTERM, _on_sigterm)
+    except (ValueError, OSError):
+        return None
+
+
 def write_files(items, force: bool = False, inputs=()) -> list[Path]:
     """Write several files as one: all of them or, on any failure, none.
 
@@ -325,6 +355,7 @@ def write_files(items, force: bool = False, inputs=()) -> list[Path]:
     for p, (_, data) in zip(paths, items):
         _check_format(p, data)
     staged, done = [], []  # done: (path, backup name or None, created)
+    old_handler = _sigterm_raises()
     try:
         for p, (_, data) in zip(paths, items):
             p.parent.mkdir(parents=True, exist_ok=True)
@@ -363,6 +394,10 @@ def write_files(items, force: bool = False, inputs=()) -> list[Path]:
         for _, backup, _ in done:
             if backup is not None and os.path.lexists(backup):
                 os.unlink(backup)
+        if old_handler is not None:
+            import signal
+
+            signal.signal(signal.SIGTERM, old_handler)
     return paths
 
 

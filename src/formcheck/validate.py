@@ -59,6 +59,23 @@ def _setup(spec: ValidationSpec):
     return _CACHE[key]
 
 
+def _realistic_setup(spec: ValidationSpec, seed: int):
+    """A realistic case's own pallet: profile height 160-300 mm, the camera tilted up to 8° off
+    nadir with lens distortion, the panel placed up to 40 mm off its design position (as the
+    photoreal scenes of ../shared/scenes vary them)."""
+    import numpy as np
+
+    from .design import rectangle_design
+    from .synth import default_camera
+
+    rng = np.random.default_rng([seed, 7])
+    d = rectangle_design(spec.width_mm, spec.height_mm, float(rng.uniform(160.0, 300.0)), panel_id="validate")
+    tilt = rng.uniform(0.0, 8.0) * np.array([np.cos(a := rng.uniform(0, 2 * np.pi)), np.sin(a)])
+    cam = default_camera(d, image_size=spec.image_size, height_mm=spec.camera_height_mm,
+                         tilt_deg=(float(tilt[0]), float(tilt[1])), dist=(-0.06, 0.02, 0.0, 0.0, 0.0))
+    return d, cam, tuple(float(x) for x in rng.uniform(-40.0, 40.0, 2))
+
+
 def run_case(args) -> list[dict]:
     """Render one case and inspect it with each detector; one row per detector."""
     spec, index, (dol, dor, dw, dh) = args
@@ -68,8 +85,12 @@ def run_case(args) -> list[dict]:
     from .tolerance import Tolerances
 
     d, cam = _setup(spec)
-    dev = Deviations(offsets_mm=(0.0, dw, dh, 0.0), rotations_deg=(0.0, dor, 0.0, dol))
-    sc = generate(d, cam, dev, options=SceneOptions(kind=spec.scene, seed=spec.seed * 100003 + index))
+    seed = spec.seed * 100003 + index
+    placement = (0.0, 0.0)
+    if spec.scene == "realistic":
+        d, cam, placement = _realistic_setup(spec, seed)
+    dev = Deviations(offsets_mm=(0.0, dw, dh, 0.0), rotations_deg=(0.0, dor, 0.0, dol), placement_mm=placement)
+    sc = generate(d, cam, dev, options=SceneOptions(kind=spec.scene, seed=seed))
     t = sc.truth
     rows = []
     for name in spec.detectors:

@@ -505,8 +505,13 @@ def test_deep_profiles_tilted_camera_inner_faces_and_exact_edges(offset_y, seen_
         assert np.median(err) < 0.02 and np.max(err) < 0.06, (side, np.median(err), np.max(err))
 
 
+def test_profile_width_once_per_pallet_by_default():
+    w = scene(seed=8, **dict(BARE, profile_width_range_mm=(40.0, 80.0))).truth["scene"]["profile_width_mm"]
+    assert all(40 <= v <= 80 for v in w.values()) and len({round(v, 3) for v in w.values()}) == 1
+
+
 def test_profile_widths_per_side():
-    sc = scene(seed=8, **dict(BARE, profile_width_range_mm=(40.0, 80.0)))
+    sc = scene(seed=8, **dict(BARE, profile_width_range_mm=(40.0, 80.0), profile_width_per_side=True))
     w = sc.truth["scene"]["profile_width_mm"]
     assert all(40 <= v <= 80 for v in w.values()) and len({round(v, 3) for v in w.values()}) == 4
     c = np.asarray(sc.truth["corners_mm"]["outline"])

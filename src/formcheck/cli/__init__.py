@@ -79,14 +79,6 @@ def cli():
     """
 
 
-class Terminated(KeyboardInterrupt):
-    """SIGTERM, raised where the program is, so that cleanup (temporary files) runs as for Ctrl-C."""
-
-
-def _on_sigterm(signum, frame):
-    raise Terminated()
-
-
 def _quiet_stdout() -> None:
     """stdout is gone (a closed pipe): send what is still printed, and the final flush, nowhere."""
     import os
@@ -116,31 +108,20 @@ def echo_out(*args, **kwargs) -> bool:
 def run_guarded(fn, *args, **kwargs):
     """Call ``fn``; turn formcheck errors into a one-line message and their exit code.
 
-    SIGTERM is turned into an exception for the call (exit 143), so that the cleanup that runs
-    on Ctrl-C (no temporary file left behind) runs on it too.
+    A SIGTERM while files are written (:func:`formcheck.io.write_files`) ends the run with
+    exit code 143 after the temporary files were removed.
     """
-    import signal
-    import threading
-
     from ..errors import FormcheckError
 
-    old = None
-    if threading.current_thread() is threading.main_thread():
-        try:
-            old = signal.signal(signal.SIGTERM, _on_sigterm)
-        except (ValueError, OSError):
-            old = None
     try:
         return fn(*args, **kwargs)
     except FormcheckError as exc:
         click.echo(f"formcheck: error: {exc}", err=True)
         sys.exit(exc.exit_code)
-    except Terminated:
-        click.echo("formcheck: terminated", err=True)
-        sys.exit(143)
-    except KeyboardInterrupt:
-        click.echo("formcheck: interrupted", err=True)
-        sys.exit(130)
+    except KeyboardInterrupt as exc:  # Ctrl-C, or SIGTERM while files were written (io.Terminated)
+        term = type(exc).__name__ == "Terminated"
+        click.echo("formcheck: terminated" if term else "formcheck: interrupted", err=True)
+        sys.exit(143 if term else 130)
     except BrokenPipeError:  # stdout closed (| head) before the command was done: it did not finish
         _quiet_stdout()
         click.echo("formcheck: error: standard output was closed before the command finished", err=True)
@@ -164,9 +145,6 @@ def run_guarded(fn, *args, **kwargs):
         click.echo(f"formcheck: internal error: {type(exc).__name__}: {' '.join(str(exc).split())[:300]} "
                    "(please report this, with the command and its input files)", err=True)
         sys.exit(4)
-    finally:
-        if old is not None:
-            signal.signal(signal.SIGTERM, old)
 
 
 def main(argv=None):

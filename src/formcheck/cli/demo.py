@@ -31,11 +31,12 @@ def demo(outdir, kind, detector, force):
         from .. import io as fio
         from ..overlay import draw_overlay
         from ..pipeline import inspect as run_inspect
-        from .synth import build_scene, write_scene
+        from .synth import build_scene, scene_paths, write_scene
 
         out = Path(outdir)
-        for name in ("report.json", "overlay.png"):  # refuse before anything is written
+        for name in ("report.json", "overlay.png"):  # refuse before anything is written (or rendered)
             fio.check_output(out / name, force)
+        scene_paths(outdir, force)
         realistic = {}
         scene = build_scene(3000, 1500, 200, (0.0, 3.0, -1.5, 0.0), (0.0, 0.0, 1.3, 0.0), (25.0, -10.0, 0.2), 4500,
                             (2592, 1944), (-0.05, 0.02, 0, 0, 0), (0.0, 0.0), kind, 7, 0.0, 0.7, 60.0, (),
@@ -48,9 +49,9 @@ def demo(outdir, kind, detector, force):
         t = scene.truth
         click.echo(f"\ntruth: width {t['width_deviation_mm']:+.2f} mm, height {t['height_deviation_mm']:+.2f} mm, "
                    f"bottom side {t['sides']['bottom']['orientation_deviation_deg']:+.3f}°")
-        fio.write_json(out / "report.json", result.to_dict(), force)
         img = fio.read_image(paths["image"], grayscale=False)
-        fio.write_image(out / "overlay.png", draw_overlay(img, result), force)
+        fio.write_files([(out / "report.json", fio.json_bytes(result.to_dict())),
+                         (out / "overlay.png", fio.image_bytes(out / "overlay.png", draw_overlay(img, result)))], force)
         click.echo(f"report  {out / 'report.json'}\noverlay {out / 'overlay.png'}")
         return 0
 

@@ -94,12 +94,13 @@ def register(image, camera_path, markers_path, points_path, out, min_markers, js
         extra["registered_at"] = datetime.now(timezone.utc).isoformat(timespec="seconds")
         extra["registration_rms_px"] = float(res.rms_px)
         new = replace(new, extra=extra)
-        fio.write_camera(out, new, force, inputs=inputs)
-        click.echo(f"wrote {out}")
+        files = [(out, fio.camera_to_yaml_text(new).encode("utf-8"))]
         if json_out:
             d = res.to_dict()
             d["image"] = str(image)
-            fio.write_json(json_out, d, force, inputs=inputs)
-            click.echo(f"wrote {json_out}")
+            files.append((json_out, fio.json_bytes(d)))
+        fio.write_files(files, force, inputs)  # the camera file and its report: both or neither
+        for path, _ in files:
+            click.echo(f"wrote {path}")
 
     run_guarded(body)

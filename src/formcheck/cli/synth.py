@@ -101,6 +101,25 @@ def scene_paths(outdir, force: bool, image_format: str = "png", name: str = "sce
     return paths
 
 
+def _check_distortion(cam) -> None:
+    """Refuse a lens model that folds the image (not one-to-one out to beyond the frame's corners):
+    no lens does that, and rendering through it has no end."""
+    import numpy as np
+
+    from ..errors import InputError
+
+    K, d = cam.camera_matrix, np.zeros(5)
+    d[: min(5, len(cam.dist_coeffs))] = np.asarray(cam.dist_coeffs, float)[:5]
+    W, H = cam.image_size
+    r_max = 1.5 * np.hypot(max(K[0, 2], W - K[0, 2]) / K[0, 0], max(K[1, 2], H - K[1, 2]) / K[1, 1])
+    r = np.linspace(0.0, r_max, 400)
+    k1, k2, p1, p2, k3 = d
+    slope = 1 + 3 * k1 * r**2 + 5 * k2 * r**4 + 7 * k3 * r**6  # d(r * radial(r)) / dr
+    if np.any(slope < 0.2) or abs(p1) > 0.1 or abs(p2) > 0.1:
+        raise InputError("--distortion: this lens model folds the image (not one-to-one across the frame): "
+                         "use smaller coefficients")
+
+
 def build_scene(width, height, thickness, offsets, rotations, placement, camera_height, image_size, distortion,
                 tilt, kind, seed, noise, blur, profile_width, openings=(), realistic=None, markers=None):
     from ..design import Contour, rectangle_design
@@ -116,6 +135,7 @@ def build_scene(width, height, thickness, offsets, rotations, placement, camera_
 
     design = design_from_dict(design.to_dict())  # validates openings inside the outline
     cam = default_camera(design, image_size=image_size, height_mm=camera_height, dist=distortion, tilt_deg=tilt)
+    _check_distortion(cam)
     dev = Deviations(offsets_mm=offsets, rotations_deg=rotations, placement_mm=placement[:2],
                      placement_deg=placement[2] if len(placement) > 2 else 0.0)
     opts = SceneOptions(kind=kind, seed=seed, noise=noise, blur_px=blur, profile_width_mm=profile_width,

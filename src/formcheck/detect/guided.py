@@ -353,6 +353,10 @@ def detect(gray: np.ndarray, camera: Camera, design: Design, **params) -> Detect
     gsd = camera.gsd_mm([centre[0], centre[1], z])
     gsd_foot = camera.gsd_mm([centre[0], centre[1], 0.0])
     diag: dict = {"gsd_mm": gsd, "transfer": tr.to_dict()}
+    if gsd > MAX_GSD_MM:
+        return Detection("guided", {}, reason=f"the image is too coarse to measure the formwork: {gsd:.1f} mm per "
+                         f"pixel at the profile tops (at most {MAX_GSD_MM:g}; a profile's edges must be pixels "
+                         "apart)", diagnostics=diag)
     width_design = getattr(design, "profile_width_mm", None)
     bands_of = {c.id: _bands(c) for c in design.contours}
     faces = {cid: [face_geometry(camera, b, z) for b in bands] for cid, bands in bands_of.items()}
@@ -370,26 +374,22 @@ def detect(gray: np.ndarray, camera: Camera, design: Design, **params) -> Detect
     if width is None:
         width = learn_width(evidence["outline"], tol)
         width_src = None if width is None else "learned from the sides where both top edges are seen"
-    if width is not None:
-        evidence["outline"] = [with_outer_proposals(ev, width, **kw) for ev in evidence["outline"]]
-    sections = {}
-    for cid, evs in evidence.items():
-        w = width if cid == "outline" else None
-        adj = [None] * 4
-        for i, j in ((0, 2), (1, 3)):
-            adj[i], adj[j] = size_adjustments(evs[i], evs[j], w, tol)
-        sections[cid] = [choose(ev, w, tol, a) for ev, a in zip(evs, adj)]
+    sections = _choose_all(evidence, width, tol, kw)
     diag["profile_width_mm"] = width
     diag["profile_width_source"] = width_src
-    t_coarse = time.perf_counter()
-
     if all(sec.line is None for sec in sections["outline"]):
         return Detection("guided", {}, reason="panel not found: no formwork edge along any side within "
                          f"±{p.coarse_search_mm:g} mm of the design position", diagnostics=diag)
-    contours = {}
-    diag["sides"] = {}
     img = _Img(gray, tr, camera, {})
     fine_width = _fine_width(img, bands_of["outline"], sections["outline"], z, gsd, p)
+    if fine_width is not None and (width is None or abs(fine_width[0] - width) > 1.5):
+        # the coarse width was a few millimetres off: choose again with the measured one
+        width, tol = fine_width[0], 2.0
+        sections = _choose_all(evidence, width, tol, kw)
+        diag["profile_width_mm"] = width
+    t_coarse = time.perf_counter()
+    contours = {}
+    diag["sides"] = {}
     diag["profile_width_fine"] = None if fine_width is None else {"width_mm": fine_width[0], "std_mm": fine_width[1],
                                                                    "sides": fine_width[2]}
     if fine_width is None and width_design:
@@ -404,6 +404,21 @@ def detect(gray: np.ndarray, camera: Camera, design: Design, **params) -> Detect
     diag["polarity"] = pols.pop() if len(pols) == 1 else ("mixed" if pols else None)
     diag["timings_s"] = {"coarse search": t_coarse - t_start, "fine measurement + fits": time.perf_counter() - t_coarse}
     return Detection("guided", contours, diagnostics=diag)
+
+
+def _choose_all(evidence: dict, width: float | None, tol: float, kw: dict) -> dict:
+    """Each contour's sections: the outline's with the profile width (and the proposals that take a
+    line for the outer top edge), opposite sides chosen together."""
+    sections = {}
+    for cid, evs in evidence.items():
+        w = width if cid == "outline" else None
+        if w is not None:
+            evs = [with_outer_proposals(ev, w, **kw) for ev in evs]
+        adj = [None] * 4
+        for i, j in ((0, 2), (1, 3)):
+            adj[i], adj[j] = size_adjustments(evs[i], evs[j], w, tol)
+        sections[cid] = [choose(ev, w, tol, a) for ev, a in zip(evs, adj)]
+    return sections
 
 
 def _measure_contour(img, c: Contour, bands, sections, faces, z, gsd, gsd_foot, width, p, diag):
@@ -517,6 +532,10 @@ def _fine_width(img, bands, sections, z, gsd, p):
     return mean, max(spread * np.sqrt(len(w)), formal * np.sqrt(len(w)), 0.2), len(w)
 
 
+#: Coarsest ground sampling the guided detector measures at, mm per pixel: beyond it a profile's top
+#: face is a couple of pixels wide and its edges cannot be told apart.
+MAX_GSD_MM = 10.0
+
 #: Weight of the outer top edge (less the width) beside the inner top edge when both are clean.
 OUTER_WEIGHT = 0.33
 
@@ -532,6 +551,8 @@ def _measure_side(img, band: Band, sec: Section, face, z, gsd, gsd_foot, width, 
     if sec.line is None:
         return _SideResult(f"no straight formwork edge within ±{p.coarse_search_mm:g} mm of its design position "
                            f"({sec.reason}: hidden, missing, or the panel is elsewhere)", diag=d)
+    if sec.ambiguous is not None:
+        return _SideResult(f"ambiguous: {sec.ambiguous}; not measured", diag=d)
     if sec.runner_up >= p.ambiguity * sec.score:
         return _SideResult(f"ambiguous: two different edges explain the profile's cross-section almost equally "
                            f"(scores {sec.score:.2f} and {sec.runner_up:.2f}); not measured on either", diag=d)
@@ -561,6 +582,16 @@ def _measure_side(img, band: Band, sec: Section, face, z, gsd, gsd_foot, width, 
         r0 = next(iter(fits))
         u, v, fit, _, _ = fits[r0]
         return _SideResult(_fit_problem(fits[r0], p), stats=_stats(fit, len(u)), diag=d)
+    um = 0.5 * band.length
+    if "top" in clean and "foot" in clean:
+        # a vertical face: its top edge (on the top plane) and its foot (on the table) are one line;
+        # a profile height off by the whole +0/-2 mm tolerance moves them apart by a fraction of a mm
+        vt = clean["top"][2]["beta"] @ [1.0, um]
+        vf = clean["foot"][2]["beta"] @ [1.0, um]
+        lim = max(1.0, 4.0 * np.sqrt(_mid_var(clean["top"][2], um) + _mid_var(clean["foot"][2], um)))
+        if abs(vt - vf) > lim:
+            return _SideResult(f"its inner top edge and its inner foot disagree by {vt - vf:+.1f} mm (limit {lim:.1f} mm): "
+                               "one of them is another edge; not measured", diag=d)
     if "top" not in clean and "foot" in clean and "outer" in clean:
         # without the top edge, the foot and the outer edge (less the width) must tell the same story
         um = 0.5 * band.length

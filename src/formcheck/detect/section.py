@@ -100,6 +100,7 @@ class Section:
     width_mm: float | None = None
     reason: str | None = None
     runner_up_v0: float | None = None
+    ambiguous: str | None = None  # why the side cannot be decided (the other fields say between what)
 
     def seen(self, role: str, min_contrast: float) -> bool:
         return abs(self.contrast.get(role, 0.0)) >= min_contrast
@@ -348,7 +349,9 @@ class Proposal:
 
         ``outer_weight`` is the outer edge's term less a penalty where the top face between the two
         top edges is not plain."""
-        sel = np.ones(len(self.widths), bool) if width is None else np.abs(self.widths - width) <= tol + 1e-9
+        step = float(self.widths[1] - self.widths[0]) if len(self.widths) > 1 else 0.0
+        sel = (np.ones(len(self.widths), bool) if width is None
+               else np.abs(self.widths - width) <= max(tol, 0.5 * step) + 1e-9)
         if not sel.any():
             return self.base + self.prior, None, float("nan")
         k = np.flatnonzero(sel)[int(np.argmax(self.outer_weight[sel]))]
@@ -465,7 +468,10 @@ def _propose_all(ev: SideEvidence, top: "_Sums", foot, lines: list, min_contrast
     s_in, _ = top.steps(B, t_in, dv, dv + 3.0, dv + 3.0)
     run = np.maximum.accumulate(np.nan_to_num(np.abs(s_in)), axis=1)
     k_end = np.searchsorted(t_in, widths - 3 * a, side="right") - 1
-    inside = np.where(k_end[None, :] >= 0, run[:, np.clip(k_end, 0, len(t_in) - 1)], 0.0)
+    if len(t_in):
+        inside = np.where(k_end[None, :] >= 0, run[:, np.clip(k_end, 0, len(t_in) - 1)], 0.0)
+    else:  # a band too coarse to look inside a top face
+        inside = np.zeros((len(lines), len(widths)))
     ref = np.minimum(np.abs(np.nan_to_num(s_top))[:, None], np.abs(np.nan_to_num(s_o)))
     pen = np.where(inside > np.maximum(2 * min_contrast, 0.6 * ref), 1.0, 0.0)
     out = []
@@ -536,10 +542,16 @@ def choose(ev: SideEvidence, width: float | None, tol: float, adjust: np.ndarray
     if ev.reason is not None:
         return Section(None, {}, {}, reason=ev.reason)
     scored = [(p,) + p.score(width, tol) for p in ev.proposals]
+    # what the edges alone say, without the priors (placement near the design, a plausible size)
+    raw = max(scored, key=lambda t: t[1] - t[0].prior)[0]
     if adjust is not None:
         scored = [(t[0], t[1] + float(a)) + t[2:] for t, a in zip(scored, adjust)]
     scored.sort(key=lambda t: -t[1])
     p, score, w_used, outer = scored[0]
+    apart = max(10.0, 1.8 * (1.5 * ev.samples.dv + 6.0))
+    # a prior may only confirm what the edges say: where it would decide between two different edges,
+    # the side is ambiguous (a prior that picks an edge can turn a gross error into a false pass)
+    prior_decided = abs(raw.line.v0 - p.line.v0) > apart
     contrast = dict(p.contrast)
     if w_used is not None and np.isfinite(outer):
         contrast["outer"] = outer
@@ -547,9 +559,15 @@ def choose(ev: SideEvidence, width: float | None, tol: float, adjust: np.ndarray
     for q, sc, _, _ in scored[1:]:
         # another explanation: a different edge, beyond the reach of the step windows (1.5 dv + 6 mm
         # each way), not the same one found again at a slightly different angle or offset
-        if abs(q.line.v0 - p.line.v0) > max(10.0, 1.8 * (1.5 * ev.samples.dv + 6.0)):
+        if abs(q.line.v0 - p.line.v0) > apart:
             runner, runner_v0 = sc, q.line.v0
             break
+    if prior_decided:
+        runner, runner_v0 = max(runner, score), raw.line.v0
+        reason = (f"the edges alone put it {raw.line.v0 - p.line.v0:+.0f} mm from where the design's size and "
+                  "position would: two different edges, not decided by the image")
+        return Section(p.line, dict(p.contrast), {}, score=score, runner_up=runner, width_mm=w_used,
+                       runner_up_v0=runner_v0, ambiguous=reason)
     if score <= 0:
         return Section(None, contrast, {}, reason="no edge with the profile's cross-section along it")
     pol = {r: (1 if c > 0 else -1) for r, c in contrast.items() if np.isfinite(c) and c != 0}
