@@ -114,11 +114,62 @@ def accuracy(scene: str, n: int, image_size=(2592, 1944)) -> dict:
     return {"summary": summarize(rows), "cases": len(tasks), "elapsed_s": time.perf_counter() - t}
 
 
+SIDES = ("top", "right", "bottom", "left")
+
+
+def photoreal(set_dir) -> dict | None:
+    """Score the guided detector on a set of scenes from another renderer (``../shared/scenes/NAME``:
+    ``manifest.json`` and per case an image, ``design.json``, ``camera.yaml`` and ``truth.json``).
+
+    Returns per case the verdict, the expected verdict and the errors with their U, and a summary:
+    measured, MAE and max of width/height, orientation MAE, wrong edges (over 5 mm), false passes
+    and the fraction of errors within U; None when the set is not there.
+    """
+    import numpy as np
+
+    from .pipeline import inspect
+
+    root = Path(set_dir)
+    if not (root / "manifest.json").is_file():
+        return None
+    cases = []
+    for c in json.loads((root / "manifest.json").read_text())["cases"]:
+        d = root / c["case"]
+        t = json.loads((d / "truth.json").read_text())
+        rep = inspect(d / t["image"], d / "design.json", d / "camera.yaml", command="bench").to_dict()
+        dv, errs = t["deviations"], []
+        if rep["width"] is not None:
+            errs += [("w", rep["width"]["deviation_mm"] - dv["width_mm"], rep["width"]["uncertainty"]["U_mm"]),
+                     ("h", rep["height"]["deviation_mm"] - dv["height_mm"], rep["height"]["uncertainty"]["U_mm"])]
+            errs += [("o", rep["sides"][n]["orientation_deviation_deg"] - dv["orientation_deg"][n],
+                      rep["sides"][n]["uncertainty"]["orientation_deg"]) for n in SIDES]
+        cases.append({"case": c["case"], "expected": t["expected"], "verdict": rep["verdict"], "errors": errs})
+
+    def arr(k):
+        return np.array([abs(e) for c in cases for kk, e, _ in c["errors"] if kk == k])
+
+    w, h, o = arr("w"), arr("h"), arr("o")
+    dims = np.concatenate([w, h])
+    within = [abs(e) <= U for c in cases for _, e, U in c["errors"]]
+    summary = {
+        "cases": len(cases), "measured": sum(bool(c["errors"]) for c in cases),
+        "mae_w_mm": float(w.mean()) if len(w) else None, "mae_h_mm": float(h.mean()) if len(h) else None,
+        "max_mm": float(dims.max()) if len(dims) else None, "mae_o_deg": float(o.mean()) if len(o) else None,
+        "bias_mm": float(np.mean([e for c in cases for k, e, _ in c["errors"] if k in "wh"])) if len(dims) else None,
+        "wrong_edges": int(np.sum(dims > 5.0)),
+        "false_passes": sum(c["verdict"] == "pass" and c["expected"] in ("fail", "not-pass") for c in cases),
+        "within_U": float(np.mean(within)) if within else None,
+        "verdicts_right": sum(c["verdict"] == c["expected"] or (c["expected"] == "not-pass" and c["verdict"] != "pass")
+                              for c in cases if c["expected"] != "borderline"),
+    }
+    return {"summary": summary, "cases": cases}
+
+
 def _fmt_s(t):
     return f"{1000 * t[0]:.1f} ms (min {1000 * t[1]:.1f})"
 
 
-def render_md(sp: dict, su: dict, acc: dict, validations: dict) -> str:
+def render_md(sp: dict, su: dict, acc: dict, validations: dict, photo: dict | None = None) -> str:
     from . import __version__
     from .validate import table_text
 
@@ -171,6 +222,19 @@ def render_md(sp: dict, su: dict, acc: dict, validations: dict) -> str:
           "- On the realistic scenes (rebar, magnets, plotter lines, shadows, stains, noise, JPEG) the Harris "
           "baseline finds the corners only when no clutter corner is nearer to the projected design corner than the "
           "true one, as the paper observed on factory images; the guided detector's errors barely change.", ""]
+    for name, ph in (photo or {}).items():
+        if ph is None:
+            continue
+        m = ph["summary"]
+        f = lambda v, d=3: "-" if v is None else f"{v:.{d}f}"  # noqa: E731
+        L += [f"### Photoreal scenes from another renderer: `{name}`", "",
+              "From `../shared/scenes` (path-traced or flat-shaded sRGB images with truth, from a renderer that is "
+              "not ours), inspected in this run:", "",
+              "| measured | width MAE | height MAE | max | orientation MAE | bias | wrong edges | false passes | "
+              "within U | verdicts right |", "|---|---|---|---|---|---|---|---|---|---|",
+              f"| {m['measured']}/{m['cases']} | {f(m['mae_w_mm'])} mm | {f(m['mae_h_mm'])} mm | {f(m['max_mm'])} mm | "
+              f"{f(m['mae_o_deg'], 4)}° | {f(m['bias_mm'])} mm | {m['wrong_edges']} | {m['false_passes']} | "
+              f"{f(None if m['within_U'] is None else 100 * m['within_U'], 1)} % | {m['verdicts_right']} |", ""]
     for name, path in validations.items():
         data = json.loads(Path(path).read_text())
         L += [f"### Validation run, {name}: {data['cases']} cases, {data['elapsed_s'] / 60:.1f} min on {data['jobs']} processes",
@@ -187,6 +251,8 @@ def main(argv=None):
     ap.add_argument("--validation", action="append", default=[], metavar="NAME=results.json",
                     help="Include a full `formcheck validate` result.")
     ap.add_argument("--skip-accuracy", action="store_true")
+    ap.add_argument("--scenes", default=str(Path(__file__).resolve().parents[3] / "shared" / "scenes"),
+                    help="Folder of photoreal scene sets (dev_factory, dev_ideal) to score, when present.")
     a = ap.parse_args(argv)
     sp = speed("realistic" if _has_realistic() else "ideal", a.repeats)
     print(f"speed: imread {sp['imread_s'][0] * 1000:.1f} ms, inspect {sp['inspect_s'][0] * 1000:.1f} ms", file=sys.stderr)
@@ -197,7 +263,8 @@ def main(argv=None):
         for scene in ("ideal", "realistic") if _has_realistic() else ("ideal",):
             acc[scene] = accuracy(scene, a.accuracy_cases)
             print(f"accuracy {scene}: done", file=sys.stderr)
-    text = render_md(sp, su, acc, vals)
+    photo = {name: photoreal(Path(a.scenes) / name) for name in ("dev_factory", "dev_ideal")}
+    text = render_md(sp, su, acc, vals, photo)
     Path(a.out).parent.mkdir(parents=True, exist_ok=True)
     Path(a.out).write_text(text)
     print(text)
