@@ -137,6 +137,12 @@ def draw_overlay(image: np.ndarray, result: InspectionResult) -> np.ndarray:
                 along = cam.project(to_3d((a + 0.25 * (b - a))[None], z))[0]
                 inward = -cam.project(to_3d((mid + n_design[i] * 60)[None], z))[0] + mid_px
                 _text(img, f"{o_deg:+.2f} deg", along + inward, fscale, col, ftk)
+            h = entry.get("profile_height")
+            if h is not None:  # the profile height from the parallax of its top edge and its foot
+                at = cam.project(to_3d((a + 0.75 * (b - a))[None], z))[0]
+                inward = -cam.project(to_3d((mid + n_design[i] * 60)[None], z))[0] + mid_px
+                _text(img, f"h {h['measured_mm']:.1f} mm ({h['deviation_mm']:+.1f})", at + inward, fscale,
+                      STATUS_COLOUR.get(h["status"], AMBER), ftk)
         for i, p in enumerate(cam.project(to_3d(corners, z))):
             cv2.drawMarker(img, (int(round(p[0])), int(round(p[1]))), WHITE, cv2.MARKER_CROSS, int(20 * s), thick)
     _banner(img, result, s, px_per_mm)

@@ -116,3 +116,23 @@ def test_displaced_stretch_of_a_side_is_never_a_pass(design, camera):
     r = formcheck.inspect(img, design, camera)
     assert r.verdict != "pass"
     assert any("side right" in x and "off the straight line" in x for x in r.reasons), r.reasons
+
+
+def test_profile_height_from_the_parallax_of_top_edge_and_foot(design, camera, ideal_scene):
+    """Where the inner top edge and the inner foot are both measured, the profile height follows from
+    their parallax: it equals the rendered one, and a design that states a thicker panel shows it."""
+    import formcheck
+    from formcheck.design import Design
+
+    rep = formcheck.inspect(ideal_scene.image, design, camera).to_dict()
+    heights = [s["profile_height"] for s in rep["sides"].values() if s.get("profile_height")]
+    assert len(heights) >= 2
+    for h in heights:
+        assert abs(h["measured_mm"] - 200.0) <= max(0.5, h["uncertainty"]["U_mm"]), h
+        assert h["in_verdict"] is False and h["tolerance"] == {"lower_mm": -2.0, "upper_mm": 0.0}
+    # the same image judged against a 206 mm design: the profiles are 6 mm short of it
+    thick = Design(design.panel_id, design.outline, 206.0, design.openings)
+    rep = formcheck.inspect(ideal_scene.image, thick, camera).to_dict()
+    heights = [s["profile_height"] for s in rep["sides"].values() if s.get("profile_height")]
+    assert heights and all(abs(h["deviation_mm"] + 6.0) <= max(1.0, h["uncertainty"]["U_mm"]) for h in heights), heights
+    assert all(h["status"] == "fail" for h in heights if h["uncertainty"]["U_mm"] < 3.0)

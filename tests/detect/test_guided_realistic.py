@@ -61,13 +61,19 @@ def test_hidden_corner_is_never_a_pass():
     assert any("corner TL not seen" in x for x in r.reasons)
 
 
-def test_mostly_hidden_side_is_inconclusive():
+def test_mostly_hidden_side_is_inconclusive_or_measured_on_what_is_seen():
     sc, cam = _scene(23, {"occluders": [{"side": "bottom", "fraction": 0.7, "position": "middle", "kind": "tool"}]})
     r = formcheck.inspect(sc.image, D, cam)
-    # never a pass; the bottom side is either not measured or reported as seen over less than half
-    assert r.verdict == "inconclusive"
-    bottom = r.to_dict()["sides"]["bottom"]
-    assert "side bottom" in " ".join(r.reasons) or bottom["fraction_seen"] < 0.5, bottom
+    # the occluder hides the inner top edge over 70 %: the side is either not measured (the reason
+    # names it), or measured on what is still seen of the profile (its outer top edge), reported as
+    # seen over less than half of its length, and then right within its uncertainty
+    rep = r.to_dict()
+    bottom = rep["sides"]["bottom"]
+    if "side bottom" in " ".join(r.reasons):
+        assert r.verdict == "inconclusive"
+    else:
+        assert bottom["fraction_seen"] < 0.5 and "inner top edge" not in bottom["edges_used"], bottom
+        assert abs(bottom["offset_mm"] - sc.truth["sides"]["bottom"]["offset_mm"]) <= bottom["uncertainty"]["offset_mm"]
 
 
 @pytest.mark.xfail(reason=HARDER, strict=False)

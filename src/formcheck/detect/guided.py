@@ -584,14 +584,15 @@ def _measure_side(img, band: Band, sec: Section, face, z, gsd, gsd_foot, width, 
         return _SideResult(_fit_problem(fits[r0], p), stats=_stats(fit, len(u)), diag=d)
     um = 0.5 * band.length
     if "top" in clean and "foot" in clean:
-        # a vertical face: its top edge (on the top plane) and its foot (on the table) are one line;
-        # a profile height off by the whole +0/-2 mm tolerance moves them apart by a fraction of a mm
-        vt = clean["top"][2]["beta"] @ [1.0, um]
-        vf = clean["foot"][2]["beta"] @ [1.0, um]
-        lim = max(1.0, 4.0 * np.sqrt(_mid_var(clean["top"][2], um) + _mid_var(clean["foot"][2], um)))
-        if abs(vt - vf) > lim:
-            return _SideResult(f"its inner top edge and its inner foot disagree by {vt - vf:+.1f} mm (limit {lim:.1f} mm): "
-                               "one of them is another edge; not measured", diag=d)
+        # a vertical face: its top edge (on the top plane) and its foot (on the table) are one line, up
+        # to the parallax of a profile height that differs from the design's. A difference that would
+        # need a profile far taller or shorter than designed means one of them is another edge.
+        hgt = _profile_height(img.camera, band, clean["top"][2], clean["foot"][2], z)
+        lim = max(5.0, 0.05 * -z) + 3.0 * hgt["std_mm"]
+        if abs(hgt["height_mm"] + z) > lim:
+            return _SideResult(f"its inner top edge and its inner foot imply a profile {hgt['height_mm'] + z:+.0f} mm off "
+                               f"the design's height (limit ±{lim:.0f} mm): one of them is another edge; not measured",
+                               diag=d)
     if "top" not in clean and "foot" in clean and "outer" in clean:
         # without the top edge, the foot and the outer edge (less the width) must tell the same story
         um = 0.5 * band.length
@@ -647,8 +648,8 @@ def _measure_side(img, band: Band, sec: Section, face, z, gsd, gsd_foot, width, 
         cov[0, 0] += bias**2
         notes.append(f"its inner face is seen nearly edge-on ({face_px:.1f} px wide); uncertainty raised by "
                      f"{2 * bias:.2f} mm")
-    if "top" in fits and "foot" in fits and all(_fit_problem(fits[r], p) is None for r in ("top", "foot")):
-        d["height"] = _profile_height(img.camera, band, fits["top"][2], fits["foot"][2], z)
+    if "top" in clean and "foot" in clean:
+        d["height"] = hgt
     inl = fit["inliers"]
     reach = p.corner_reach * band.length + p.end_margin_mm
     ends = (bool(u[inl].min() <= reach), bool(u[inl].max() >= band.length - reach))
