@@ -3,7 +3,7 @@
 A measurement is only as good as the pixels it was made on, so an image is refused when its
 decoder reports damage, not only when it gives up:
 
-- PNG: every chunk's CRC is checked and the file must end with ``IEND``;
+- PNG: every chunk's CRC is checked and the file must end with ``IEND``, with nothing after it;
 - JPEG: decoded with libjpeg-turbo in strict mode (:mod:`simplejpeg`), so that libjpeg's
   warnings ("Corrupt JPEG data: ...", "Premature end of JPEG file") are errors; OpenCV only
   prints them and returns an image made partly of guesses;
@@ -100,6 +100,8 @@ def _png(raw: bytes) -> ImageHeader:
             orient = _orientation(bytes(data))
         elif typ == b"IEND":
             end = True
+            if pos + 12 + n != len(raw):
+                raise ValueError(f"corrupt PNG: {len(raw) - pos - 12 - n} bytes after the IEND chunk")
             break
         pos += 12 + n
     if w is None:
