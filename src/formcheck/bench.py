@@ -219,9 +219,12 @@ def render_md(sp: dict, su: dict, acc: dict, validations: dict, photo: dict | No
           "width change), as the paper's matching assumes.",
           "- The guided detector measures every side from hundreds of sub-pixel edge points along its whole length, "
           "at the height of the edge it measures, so its errors are one to two orders of magnitude smaller.",
-          "- On the realistic scenes (rebar, magnets, plotter lines, shadows, stains, noise, JPEG) the Harris "
-          "baseline finds the corners only when no clutter corner is nearer to the projected design corner than the "
-          "true one, as the paper observed on factory images; the guided detector's errors barely change.", ""]
+          "- On the realistic scenes (sRGB; per-side finishes, glossy tops, the fixed steel edge, magnets against "
+          "the profiles, dirt at the edges, rebar, plotter lines, shadows, noise, JPEG; profile height 160-300 mm and "
+          "the camera up to 8° off nadir) the Harris baseline finds the corners only when no clutter corner is "
+          "nearer to the projected design corner than the true one, as the paper observed on factory images. The "
+          "guided detector leaves most of them inconclusive (ambiguous edges, roles that disagree): these scenes "
+          "are harder than the photoreal `dev_factory` set below.", ""]
     for name, ph in (photo or {}).items():
         if ph is None:
             continue

@@ -158,7 +158,8 @@ def test_board_options(fuzz_scene, data):
 def test_validate_options(fuzz_scene, data):
     d = data.draw
     if d(st.booleans(), label="valid"):  # a real (one-scene) run
-        args = ["validate", "--subset", d(st.sampled_from(["1", "2"]), label="subset"), "--image-size", "320x240",
+        args = ["validate", "--subset", d(st.sampled_from(["1", "2"]), label="subset"),
+                "--image-size", d(st.sampled_from(["320x240", "96x72", "64x64"]), label="size"),
                 "--jobs", "1", "--seed", str(d(st.integers(0, 2**32 - 1), label="seed")), "--force",
                 "--out", f"{fuzz_scene['work']}/validate",
                 "--detector", d(st.sampled_from(["guided", "harris", "both"]), label="det")]

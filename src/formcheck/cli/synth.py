@@ -136,6 +136,16 @@ def build_scene(width, height, thickness, offsets, rotations, placement, camera_
     design = design_from_dict(design.to_dict())  # validates openings inside the outline
     cam = default_camera(design, image_size=image_size, height_mm=camera_height, dist=distortion, tilt_deg=tilt)
     _check_distortion(cam)
+    if markers is not None:
+        import numpy as np
+
+        side_mm = float(np.linalg.norm(markers.corners_mm[0, 1] - markers.corners_mm[0, 0]))
+        side_px = side_mm * float(cam.camera_matrix[0, 0]) / camera_height
+        if side_px < 10:
+            from ..errors import InputError
+
+            raise InputError(f"--markers: {side_mm:g} mm markers are {side_px:.1f} px wide in this image; "
+                             "give at least 10 px (larger markers or a larger --image-size)")
     dev = Deviations(offsets_mm=offsets, rotations_deg=rotations, placement_mm=placement[:2],
                      placement_deg=placement[2] if len(placement) > 2 else 0.0)
     opts = SceneOptions(kind=kind, seed=seed, noise=noise, blur_px=blur, profile_width_mm=profile_width,

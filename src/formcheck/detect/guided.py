@@ -510,14 +510,14 @@ def _fine_width(img, bands, sections, z, gsd, p):
         got = []
         um = 0.5 * band.length
         for line, s in ((sec.line, sec.polarity["top"]), (sec.line.shifted(sec.width_mm), sec.polarity["outer"])):
-            u, v, fit = _fine_two_pass(img, band, z, gsd, line, s, p)
+            u, v, fit = _fine_two_pass(img, band, z, gsd, line, s, p, wide=True)
             if fit is None or _fit_problem((u, v, fit, z, gsd), p) is not None:
                 break
             got.append((float(fit["beta"] @ [1.0, um]), _mid_var(fit, um)))
         if len(got) == 2:
             ws.append(got[1][0] - got[0][0])
             vs.append(got[0][1] + got[1][1])
-    if not ws:
+    if len(ws) < 2:  # one side's width could be another edge's: it carries no other side
         return None
     w, var = np.array(ws), np.array(vs)
     if len(w) >= 3:
@@ -535,6 +535,10 @@ def _fine_width(img, bands, sections, z, gsd, p):
 #: Coarsest ground sampling the guided detector measures at, mm per pixel: beyond it a profile's top
 #: face is a couple of pixels wide and its edges cannot be told apart.
 MAX_GSD_MM = 10.0
+
+#: A side carried by its inner foot alone needs a cross-section seen at least this well (about one
+#: and a half of its edges): the foot lies among magnets, grime and the profiles' shadows.
+FOOT_ALONE_SCORE = 1.2
 
 #: Weight of the outer top edge (less the width) beside the inner top edge when both are clean.
 OUTER_WEIGHT = 0.33
@@ -566,7 +570,7 @@ def _measure_side(img, band: Band, sec: Section, face, z, gsd, gsd_foot, width, 
     fits = {}
     for r in roles:
         zr = 0.0 if r == "foot" else z
-        line = sec.line.shifted(sec.width_mm) if r == "outer" else sec.line
+        line = sec.line.shifted(width[0] if width is not None else sec.width_mm) if r == "outer" else sec.line
         g = gsd_foot if r == "foot" else gsd
         u, v, fit = _fine_two_pass(img, band, zr, g, line, sec.polarity[r], p)
         if fit is not None:
@@ -603,6 +607,9 @@ def _measure_side(img, band: Band, sec: Section, face, z, gsd, gsd_foot, width, 
             return _SideResult(f"its inner top edge has no clean contrast, and its inner foot and outer edge disagree "
                                f"by {vf - vo:+.1f} mm: not measured on either", diag=d)
     role = next(r for r in ("top", "outer", "foot") if r in clean)  # the foot, among magnets and grime, last
+    if role == "foot" and sec.score < FOOT_ALONE_SCORE:
+        return _SideResult(f"only its inner foot was measured, and the profile's cross-section is too weakly seen "
+                           f"(score {sec.score:.2f}, needs {FOOT_ALONE_SCORE:g}) to trust it alone; not measured", diag=d)
     u, v, fit, zr, g = fits[role]
     beta = np.array(fit["beta"], float)
     cov = np.array(fit["cov"], float)
@@ -658,19 +665,33 @@ def _measure_side(img, band: Band, sec: Section, face, z, gsd, gsd_foot, width, 
     return _SideResult(None, beta, cov, _stats(fit, len(u)), ends, pts, tuple(notes), d)
 
 
-def _fine_two_pass(img: "_Img", band, z, gsd, line: Line, s: int, p: GuidedParams):
+def _fine_two_pass(img: "_Img", band, z, gsd, line: Line, s: int, p: GuidedParams, wide: bool = False):
     """Fine points and robust line: a first pass in a window twice as wide follows the edge where the
     coarse line's angle is a little off; the second pass measures in the normal window around the
-    first pass's line. Results are kept in ``img.fine_cache`` (the width pass and the side's
+    first pass's line. ``wide``: the fitted line may stand as far from the coarse one as the wide
+    window reaches (the width pass, whose coarse outer line carries the coarse width's error), else
+    only the normal window. Results are kept in ``img.fine_cache`` (the width pass and the side's
     measurement fit the same edges)."""
+    h = p.fine_halfwidth_mm or max(3.0, 2.5 * coarse_step_mm(gsd) + 1.0)
+    h1 = max(2 * h, 8.0)
     key = (band.start.tobytes(), band.d.tobytes(), float(z), round(line.v0, 9), round(line.slope, 12), s)
     hit = img.fine_cache.get(key)
-    if hit is not None:
-        return hit
+    if hit is None:
+        hit = img.fine_cache[key] = _fine_fit(img, band, z, gsd, line, s, p, h, h1)
+    u, v, fit = hit
+    if fit is not None:
+        # the fine line may follow the edge a little off the coarse one (within the normal window: the
+        # coarse line is good to a step or two), never wander to another edge
+        ui = u[fit["inliers"]]
+        a, b = fit["beta"]
+        if np.any(np.abs(a + b * ui - line.at(ui)) > (h1 if wide else h)):
+            fit = None
+    return u, v, fit
+
+
+def _fine_fit(img: "_Img", band, z, gsd, line: Line, s: int, p: GuidedParams, h: float, h1: float):
+    """The passes of :func:`_fine_two_pass`: (u, v, fit or None)."""
     gray, tr, camera = img.gray, img.tr, img.camera
-    h = p.fine_halfwidth_mm or max(3.0, 2.5 * coarse_step_mm(gsd) + 1.0)
-    coarse = line
-    h1 = max(2 * h, 8.0)
     u, v, ok = _fine_side(gray, tr, camera, band, z, gsd, line, s, p)
     fit = _robust_line(u, v, ok, gsd)
     if fit is None or _fit_problem((u, v, fit, z, gsd), p) is not None:
@@ -684,13 +705,6 @@ def _fine_two_pass(img: "_Img", band, z, gsd, line: Line, s: int, p: GuidedParam
         line = Line(float(a + b * line.u_c), float(b), line.u_c)
         u, v, ok = _fine_side(gray, tr, camera, band, z, gsd, line, s, p)
         fit = _robust_line(u, v, ok, gsd)
-    if fit is not None:
-        # the fine line may follow the edge a little off the coarse one, never wander to another edge
-        ui = u[fit["inliers"]]
-        a, b = fit["beta"]
-        if np.any(np.abs(a + b * ui - coarse.at(ui)) > h1):
-            fit = None
-    img.fine_cache[key] = (u, v, fit)
     return u, v, fit
 
 
