@@ -189,8 +189,12 @@ def calibrate(images, charuco, chessboard, square_mm, marker_mm, dictionary, out
                                   f"images, the calibration images are {cam.image_size[0]}x{cam.image_size[1]}")
             cam = cam.with_pose(old.rvec, old.tvec_mm, old.pose_cov)
         res = replace(res, camera=cam, rejected=res.rejected + unreadable)
+        # the camera file and the JSON report as one (both or neither), before anything is printed
+        items = [(out, fio.camera_to_yaml_text(cam).encode("utf-8"))]
+        if json_out:
+            items.append((json_out, fio.json_bytes(res.to_dict())))
+        fio.write_files(items, force, inputs=inputs)
         _print_result(res, click.echo)
-        fio.write_camera(out, cam, force, inputs=inputs)
         click.echo(f"wrote {out}")
         if old is not None:
             click.echo("warning: pose kept from the old file: register again if the camera or its focus moved",
@@ -199,7 +203,6 @@ def calibrate(images, charuco, chessboard, square_mm, marker_mm, dictionary, out
             click.echo("warning: 16-bit images, transfer srgb written (the default): pass --transfer linear if "
                        "the camera writes linear 16-bit data", err=True)
         if json_out:
-            fio.write_json(json_out, res.to_dict(), force, inputs=inputs)
             click.echo(f"wrote {json_out}")
 
     run_guarded(body)
