@@ -136,3 +136,18 @@ def test_profile_height_from_the_parallax_of_top_edge_and_foot(design, camera, i
     heights = [s["profile_height"] for s in rep["sides"].values() if s.get("profile_height")]
     assert heights and all(abs(h["deviation_mm"] + 6.0) <= max(1.0, h["uncertainty"]["U_mm"]) for h in heights), heights
     assert all(h["status"] == "fail" for h in heights if h["uncertainty"]["U_mm"] < 3.0)
+
+
+def test_an_opening_that_is_not_there_is_not_measured(design, camera):
+    """The design has a box-out the pallet does not: the opening is not measured on some other edge."""
+    import formcheck
+    from formcheck.design import Contour, rectangle_design
+    from formcheck.synth import Deviations, generate
+
+    sc = generate(design, camera, Deviations())
+    op = Contour("W1", np.array([[800, 400], [1400, 400], [1400, 1000], [800, 1000]], float), is_opening=True)
+    with_opening = rectangle_design(3000, 1500, 200, panel_id="T1", openings=(op,))
+    r = formcheck.inspect(sc.image, with_opening, camera)
+    (o,) = r.to_dict()["openings"]
+    assert r.verdict == "inconclusive" and o["status"] == "inconclusive" and "width" not in o
+    assert any("opening W1 not measured" in x for x in r.reasons)
