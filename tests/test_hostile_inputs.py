@@ -311,3 +311,17 @@ def test_camera_matrix_without_cols_is_refused_without_memory_corruption(tmp_pat
     assert p.returncode == 0, p.stderr
     assert p.stdout.strip() == ("camera file: camera_matrix must be an OpenCV matrix (!!opencv-matrix) or a list of "
                                 f"numbers: {cam}")
+
+
+def test_camera_file_over_its_size_limit_is_refused_before_it_is_read(tmp_path):
+    from formcheck import io as fio
+    from formcheck.errors import CameraError
+    from formcheck.schema import LIMITS
+
+    big = tmp_path / "camera.yaml"
+    with open(big, "wb") as f:
+        f.write(b"%YAML 1.2\n---\n")
+        f.seek(LIMITS["camera_bytes"] + 10)
+        f.write(b"\n")
+    with pytest.raises(CameraError, match=f"over the limit of {LIMITS['camera_bytes']} bytes"):
+        fio.read_camera(big)

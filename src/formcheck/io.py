@@ -500,9 +500,18 @@ def _fs_int(fs, key, path) -> int:
 
 def read_camera(path) -> Camera:
     """Read a camera file (OpenCV FileStorage YAML, see ``docs/formats.md``)."""
+    from .schema import LIMITS
+
     p = _need_file(path, "camera file", CameraError)
+    raw = _read_limited(p, LIMITS["camera_bytes"], "camera file", CameraError)  # refused before reading
     try:
-        fs = cv2.FileStorage(str(p), cv2.FILE_STORAGE_READ | cv2.FILE_STORAGE_FORMAT_YAML)
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError:
+        raise CameraError(f"camera file is not text (UTF-8): {p}") from None
+    if "\x00" in text:
+        raise CameraError(f"camera file is not text (it holds NUL bytes): {p}")
+    try:
+        fs = cv2.FileStorage(text, cv2.FILE_STORAGE_READ | cv2.FILE_STORAGE_MEMORY | cv2.FILE_STORAGE_FORMAT_YAML)
     except (cv2.error, SystemError):
         raise CameraError(f"camera file is not OpenCV FileStorage YAML: {p}") from None
     if not fs.isOpened():

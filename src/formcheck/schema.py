@@ -18,6 +18,7 @@ LIMITS = {
     "design_bytes": 4 * 2**20,
     "markers_bytes": 4 * 2**20,
     "tolerance_bytes": 64 * 2**10,
+    "camera_bytes": 4 * 2**20,
     "openings": 200,
     "dimension_rules": 100,
     "id_chars": 200,
