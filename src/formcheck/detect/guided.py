@@ -44,7 +44,7 @@ from ..design import Contour, Design, contour_sides
 from ..project import edge_height_mm, to_3d
 from ..transfer import Transfer, linearize, resolve
 from . import ContourMeasurement, Detection, SideStats
-from .section import ROLE_NAMES, Band, Line, Section, choose, coarse_step_mm, face_geometry, gather, learn_width, \
+from .section import ROLE_NAMES, Band, Line, Section, wls_line, choose, coarse_step_mm, face_geometry, gather, learn_width, \
     sample_side, size_adjustments, with_outer_proposals
 
 __all__ = ["detect", "GuidedParams"]
@@ -217,30 +217,20 @@ def _sample_gradient(gray, tr: Transfer, px_x, px_y, sigma_px: float = 0.7):
     return sx, sy, inside
 
 
-def _wls_line(x, y, w):
-    """Weighted least-squares line y = a + b·x in closed form: (a, b), and (XᵀWX)⁻¹ (2, 2)."""
-    sw, sx, sy = w.sum(), (w * x).sum(), (w * y).sum()
-    sxx, sxy = (w * x * x).sum(), (w * x * y).sum()
-    det = sw * sxx - sx * sx
-    b = (sw * sxy - sx * sy) / det
-    a = (sy - b * sx) / sw
-    return np.array([a, b]), np.array([[sxx, -sx], [-sx, sw]]) / det
-
-
 def _initial_line(uu, vv, tol, n_seg: int = 6):
     """A starting line that follows the majority of the points, not a compromise between two
     stretches: through the medians of two of ``n_seg`` stretches of the side, the pair whose line
     has the most points within ``tol``."""
     m = len(uu) // n_seg
     if m < 3:
-        return _wls_line(uu, vv, np.ones_like(uu))[0]
+        return wls_line(uu, vv, np.ones_like(uu))[0]
     med = np.column_stack([np.median(uu[: m * n_seg].reshape(n_seg, m), axis=1),
                            np.median(vv[: m * n_seg].reshape(n_seg, m), axis=1)])
     i, j = np.triu_indices(len(med), 1)
     du = med[j, 0] - med[i, 0]
     good = du != 0
     if not np.any(good):
-        return _wls_line(uu, vv, np.ones_like(uu))[0]
+        return wls_line(uu, vv, np.ones_like(uu))[0]
     i, j, du = i[good], j[good], du[good]
     b = (med[j, 1] - med[i, 1]) / du
     a = med[i, 1] - b * med[i, 0]
@@ -260,7 +250,7 @@ def _robust_line(u, v, ok, gsd):
     for it in range(8):
         w_old = w
         if it > 0:
-            beta, _ = _wls_line(uu, vv, w)
+            beta, _ = wls_line(uu, vv, w)
         r = vv - (beta[0] + beta[1] * uu)
         if it < 3:  # the robust scale settles within a few iterations; then only the weights move
             rs = r[w > 0] if np.count_nonzero(w) > 5 else r
@@ -273,7 +263,7 @@ def _robust_line(u, v, ok, gsd):
     if inl.sum() < 5:
         return None
     ui = uu[inl]
-    beta, XtX_inv = _wls_line(ui, vv[inl], np.ones(int(inl.sum())))
+    beta, XtX_inv = wls_line(ui, vv[inl], np.ones(int(inl.sum())))
     r_in = vv[inl] - (beta[0] + beta[1] * ui)
     dof = max(inl.sum() - 2, 1)
     s2 = float(r_in @ r_in / dof)

@@ -39,7 +39,7 @@ from ..project import to_3d
 from ..transfer import Transfer, lut
 
 __all__ = ["Band", "Line", "Section", "SideSamples", "SideEvidence", "Proposal", "sample_side", "gather",
-           "with_outer_proposals", "learn_width", "choose", "size_adjustments", "face_geometry", "coarse_step_mm", "ROLE_NAMES"]
+           "with_outer_proposals", "learn_width", "choose", "size_adjustments", "wls_line", "face_geometry", "coarse_step_mm", "ROLE_NAMES"]
 
 #: Report names of the edges that can carry a side.
 ROLE_NAMES = {"top": "inner top edge", "foot": "inner foot", "outer": "outer top edge"}
@@ -216,7 +216,7 @@ def _column_peaks(G: np.ndarray, thr: float, k: int = 8):
     return r + 1 + np.clip(off, -0.5, 0.5), c, G[1:-1][r, c]
 
 
-def _wls_line(x, y, w):
+def wls_line(x, y, w):
     """Weighted least-squares line y = a + b·x in closed form: (a, b), and (XᵀWX)⁻¹ (2, 2)."""
     sw, sx, sy = w.sum(), (w * x).sum(), (w * y).sum()
     sxx, sxy = (w * x * x).sum(), (w * x * y).sum()
@@ -260,7 +260,7 @@ def _lines(L: np.ndarray, u: np.ndarray, v: np.ndarray, dv: float, *, max_angle_
         v0 = V0 + (b + 0.5) * dv
         near = np.abs(v_pt - (v0 + uu * slopes[j])) < 2.0 * dv
         if near.sum() >= 3 and np.ptp(uu[near]) > 0:
-            (v0r, sl), _ = _wls_line(uu[near], v_pt[near], np.ones(int(near.sum())))
+            (v0r, sl), _ = wls_line(uu[near], v_pt[near], np.ones(int(near.sum())))
         else:
             v0r, sl = v0, slopes[j]
         acc[:, max(0, b - gap):b + gap + 1] = -1
