@@ -8,21 +8,20 @@ How it works (``docs/detector.md`` explains the choices):
    plane z = -thickness, ``u`` along the side, ``v`` across it toward the formwork: the band
    is a rectified strip in table millimetres, so a found edge position is already a table
    coordinate.
-2. **Coarse search** (the panel may stand centimetres off its design position, a side may be
-   rotated by a few degrees): in a wide band (±``coarse_search_mm``) the polarity-signed
-   derivative's peaks in every column vote in a Hough accumulator over angle and offset. A
-   candidate line must pass the *profile test*: beyond it, toward the formwork, the image
-   stays at the new level for ``strip_mm`` (the profile's top face), which rejects painted
-   plotter lines, rebar and other thin stripes. The passing line with the largest support x
-   step wins; a same-polarity candidate at the predicted parallax inward of a comparable one
-   is taken for the bottom edge of the inner face and dropped.
-3. **Polarity** (``polarity="auto"``): the polarity whose coarse outline best fits the design's
-   size (the wrong one locks onto outer edges or face bottoms: tens of mm off); when both fit
-   within 3 mm, per-side votes from the edge geometry decide.
+2. **Cross-section** (:mod:`formcheck.detect.section`; the panel may stand centimetres off its
+   design position, a side may be rotated by a few degrees): each side's band is sampled in log
+   linear light on the top plane and on the table; every straight line in either proposes the
+   inner top edge (as that edge, its foot or the outer top edge), and the proposal that explains
+   most of the profile's edges wins, with the profile width shared by all sides. Priors
+   (placement, size) may confirm a choice, never make it: a side they would decide is ambiguous.
+3. **Roles**: the side is measured on its inner top edge (averaged with the outer top edge less
+   the width where both are clean), else the outer edge, else the foot; the roles must agree
+   with each other, and the top edge with the foot gives the profile height.
 4. **Fine measurement**: one profile every third pixel along the side, sampled every pixel
-   (bicubic, from the Gaussian-smoothed image's gradient, σ = 0.7 px) in a narrow window
-   around the coarse line; the peak of the polarity-signed derivative is refined by a parabola
-   through the logs of the three samples around it (exact for a Gaussian-blurred step).
+   (bicubic, from the Gaussian-smoothed gradient of linear light, σ = 0.7 px) in a narrow
+   window around the coarse line, then again around the first fit; the peak of the signed
+   derivative is refined by a parabola through the logs of the three samples around it (exact
+   for a Gaussian-blurred step).
 5. **Robust fit**: a Tukey-weighted line fit, started from the line through the majority of the
    points, rejects what crosses the band (rebar ends, magnets, stains, shadow borders, an
    occluder's edge); a long stretch standing steadily off the line (a bent, split or displaced
