@@ -181,3 +181,14 @@ def test_report_records_the_transfer(scene16):
     cam = replace(camera, transfer=Transfer("gamma", gamma=2.2))
     prov = formcheck.inspect(sc.image, design, cam, detector="harris").to_dict()["provenance"]
     assert prov["transfer"] == {"kind": "gamma", "gamma": 2.2, "source": "camera file"}
+
+
+def test_transfer_of_the_wrong_kind_is_a_camera_error():
+    import pytest
+
+    from formcheck.errors import CameraError
+    from formcheck.transfer import transfer_from_value
+
+    for bad in ({"kind": "srgb"}, ["a", "b"], object()):
+        with pytest.raises(CameraError, match="transfer must be"):
+            transfer_from_value(bad)

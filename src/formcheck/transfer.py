@@ -103,7 +103,11 @@ def transfer_from_value(value) -> Transfer:
         raise CameraError(f"transfer must be srgb, linear, a gamma value or a response curve, got {value!r}")
     if isinstance(value, (int, float)):
         return Transfer("gamma", gamma=float(value))
-    arr = np.asarray(value, dtype=float).ravel()
+    try:
+        arr = np.asarray(value, dtype=float).ravel()
+    except (TypeError, ValueError):
+        raise CameraError("transfer must be srgb, linear, a gamma value or a response curve (a list of numbers), "
+                          f"got {type(value).__name__}") from None
     return Transfer("curve", curve=tuple(arr))
 
 

@@ -151,3 +151,20 @@ def test_an_opening_that_is_not_there_is_not_measured(design, camera):
     (o,) = r.to_dict()["openings"]
     assert r.verdict == "inconclusive" and o["status"] == "inconclusive" and "width" not in o
     assert any("opening W1 not measured" in x for x in r.reasons)
+
+
+def test_a_designed_profile_width_is_used_even_outside_the_search_range(camera, ideal_scene):
+    """The design's `profile_width_mm` carries the outer top edge; a width outside the default
+    search range (20-150 mm) works the same."""
+    from formcheck.design import Design, rectangle_design
+
+    d = rectangle_design(3000, 1500, 200, panel_id="T1")
+    with_w = Design(d.panel_id, d.outline, d.thickness_mm, d.openings, profile_width_mm=60.0)
+    det = get_detector("guided")(ideal_scene.image, camera, with_w)
+    assert det.diagnostics["profile_width_source"] == "design"
+    used = [s.get("edges_used") for s in det.diagnostics["sides"]["outline"].values()]
+    assert sum("outer top edge" in (u or []) for u in used) >= 2, used
+    # forcing the search range away from 60 mm does not matter when the design states it
+    det2 = get_detector("guided")(ideal_scene.image, camera, with_w, min_profile_width_mm=100.0,
+                                  max_profile_width_mm=150.0)
+    assert np.allclose(det2.contours["outline"].x, det.contours["outline"].x, atol=1e-6)

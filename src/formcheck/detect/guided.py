@@ -128,6 +128,9 @@ class GuidedParams:
             elif not (v is None and f.name == "fine_halfwidth_mm"):
                 if isinstance(v, bool) or not isinstance(v, (int, float)) or not np.isfinite(v) or v < 0:
                     raise InputError(f"detector parameter {f.name} must be a finite number >= 0, got {v!r}")
+        if self.min_profile_width_mm > self.max_profile_width_mm:
+            raise InputError(f"detector parameters: min_profile_width_mm ({self.min_profile_width_mm:g}) is above "
+                             f"max_profile_width_mm ({self.max_profile_width_mm:g})")
 
 
 def _bands(contour: Contour) -> list[Band]:
@@ -354,8 +357,10 @@ def detect(gray: np.ndarray, camera: Camera, design: Design, **params) -> Detect
                                  face_visible=f[0] is not None) for b, f in zip(bands_of[cid], faces[cid])]
                for cid in bands_of}
 
-    kw = dict(search_mm=p.coarse_search_mm, min_contrast=p.min_contrast,
-              width_range_mm=(p.min_profile_width_mm, p.max_profile_width_mm), strip_mm=p.strip_mm)
+    # widths tried: the design's (within a few mm), else the parameters' range
+    w_range = ((max(5.0, width_design - 5.0), width_design + 5.0) if width_design
+               else (p.min_profile_width_mm, p.max_profile_width_mm))
+    kw = dict(search_mm=p.coarse_search_mm, min_contrast=p.min_contrast, width_range_mm=w_range, strip_mm=p.strip_mm)
     evidence = {cid: [gather(S, max_angle_deg=p.max_angle_deg, min_support=0.8 * p.min_fraction_seen,
                              parallax_mm=f[0], **kw) for S, f in zip(samples[cid], faces[cid])]
                 for cid in bands_of}
@@ -514,7 +519,7 @@ def _fine_width(img, bands, sections, z, gsd, p):
         mad = 1.4826 * float(np.median(np.abs(w - med)))
         keep = np.abs(w - med) <= 3.0 * np.maximum(np.sqrt(var), mad)
         w, var = w[keep], var[keep]
-    wt = 1.0 / var
+    wt = 1.0 / np.maximum(var, 1e-12)
     mean = float(np.sum(wt * w) / np.sum(wt))
     formal = float(np.sqrt(1.0 / np.sum(wt)))
     spread = float(np.sqrt(np.sum(wt * (w - mean) ** 2) / np.sum(wt))) if len(w) >= 2 else 0.0
@@ -582,7 +587,7 @@ def _measure_side(img, band: Band, sec: Section, face, z, gsd, gsd_foot, width, 
         # need a profile far taller or shorter than designed means one of them is another edge.
         hgt = _profile_height(img.camera, band, clean["top"][2], clean["foot"][2], z)
         lim = max(5.0, 0.05 * -z) + 3.0 * hgt["std_mm"]
-        if abs(hgt["height_mm"] + z) > lim:
+        if not (np.isfinite(hgt["height_mm"]) and np.isfinite(lim)) or abs(hgt["height_mm"] + z) > lim:
             return _SideResult(f"its inner top edge and its inner foot imply a profile {hgt['height_mm'] + z:+.0f} mm off "
                                f"the design's height (limit ±{lim:.0f} mm): one of them is another edge; not measured",
                                diag=d)

@@ -488,7 +488,7 @@ def _propose_all(ev: SideEvidence, top: "_Sums", foot, lines: list, min_contrast
 def learn_width(sides: list[SideEvidence], tol: float) -> float | None:
     """The profile width that best explains all sides together: argmax over widths of the sum over
     sides of the best proposal's score with that width (the profiles of one pallet share a width).
-    None when no side shows an outer top edge."""
+    None when fewer than two sides show an outer top edge."""
     sides = [s for s in sides if s.proposals]
     if not sides:
         return None
@@ -499,7 +499,7 @@ def learn_width(sides: list[SideEvidence], tol: float) -> float | None:
         best = np.zeros(len(widths))
         has = np.zeros(len(widths))
         for p in ev.proposals:
-            # within ±tol: a width step is finer than an edge's spread
+            # within ± one width step: a step is finer than an edge's spread
             w = p.outer_weight
             sc = p.base + np.maximum(w, np.maximum(np.r_[w[1:], 0.0], np.r_[0.0, w[:-1]]))
             better = sc > best
