@@ -564,7 +564,7 @@ def _measure_side(img, band: Band, sec: Section, face, z, gsd, gsd_foot, width, 
     fits = {}
     for r in roles:
         zr = 0.0 if r == "foot" else z
-        line = sec.line.shifted(width[0] if width is not None else sec.width_mm) if r == "outer" else sec.line
+        line = sec.line.shifted(width[0]) if r == "outer" else sec.line  # roles: "outer" only with a width
         g = gsd_foot if r == "foot" else gsd
         u, v, fit = _fine_two_pass(img, band, zr, g, line, sec.polarity[r], p)
         if fit is not None:
@@ -578,9 +578,8 @@ def _measure_side(img, band: Band, sec: Section, face, z, gsd, gsd_foot, width, 
     clean = {r: f for r, f in fits.items() if _fit_problem(f, p) is None}
     if not clean:
         r0 = next(iter(fits))
-        u, v, fit, _, _ = fits[r0]
+        u, _, fit, _, _ = fits[r0]
         return _SideResult(_fit_problem(fits[r0], p), stats=_stats(fit, len(u)), diag=d)
-    um = 0.5 * band.length
     if "top" in clean and "foot" in clean:
         # a vertical face: its top edge (on the top plane) and its foot (on the table) are one line, up
         # to the parallax of a profile height that differs from the design's. A difference that would
@@ -593,7 +592,6 @@ def _measure_side(img, band: Band, sec: Section, face, z, gsd, gsd_foot, width, 
                                diag=d)
     if "top" not in clean and "foot" in clean and "outer" in clean:
         # without the top edge, the foot and the outer edge (less the width) must tell the same story
-        um = 0.5 * band.length
         vf = clean["foot"][2]["beta"] @ [1.0, um]
         vo = clean["outer"][2]["beta"] @ [1.0, um] - width[0]
         lim = max(1.0, 4.0 * np.hypot(width[1], 2 * p.systematic_px * gsd))
@@ -617,7 +615,6 @@ def _measure_side(img, band: Band, sec: Section, face, z, gsd, gsd_foot, width, 
         # the two edges of one face apart or together (rounded or worn edges, a highlight, blur)
         fo = clean["outer"][2]
         # weights by variance (the outer edge's own, and the width's), the outer one at most OUTER_WEIGHT
-        um = 0.5 * band.length
         var_t = _mid_var(fit, um)
         var_o = _mid_var(fo, um) + width[1] ** 2 / max(width[2], 1)
         wo = min(OUTER_WEIGHT, var_t / (var_t + var_o))

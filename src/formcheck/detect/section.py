@@ -279,7 +279,6 @@ class _Sums:
         stride = int(np.ceil(L.shape[1] / self.MAX_COLS))
         L = L[:, ::stride]
         self.u = S.u[::stride]
-        self.S = S
         self.dv = S.dv
         self.nv = L.shape[0]
         # float32: the sums of a few hundred log levels keep 1e-4 of a step, far below min_contrast
