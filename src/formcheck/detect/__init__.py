@@ -215,7 +215,7 @@ PARAM_RANGES = {
         "coarse_search_mm": _R(0, 400, lo_open=True),
         "max_angle_deg": _R(0, 15, lo_open=True),
         "strip_mm": _R(1, 200),
-        "min_contrast": _R(0, 255, lo_open=True),
+        "min_contrast": _R(0, 5, lo_open=True),  # a step of log linear light (0.05: 5 % of the light)
         "min_profile_width_mm": _R(1, 1000),
         "max_profile_width_mm": _R(1, 1000),
         "ambiguity": _R(0, 1, lo_open=True),

@@ -279,14 +279,13 @@ def _robust_line(u, v, ok, gsd):
     infl = (1 + rho) / (1 - rho)
     cov = s2 * infl * XtX_inv
     # straightness: residuals smoothed over ~50 mm, largest excursion
-    full_r = v - (beta[0] + beta[1] * u)
     step = float(np.median(np.diff(ui))) if len(ui) > 1 else 1.0
     win = max(int(round(50.0 / max(step, 1e-6))), 1)
     sm = np.convolve(r_in, np.ones(win) / win, mode="valid") if len(r_in) >= win else np.array([np.mean(r_in)])
     idx_ok = np.nonzero(ok)[0][inl]
     return {"beta": beta, "cov": cov, "rms": float(np.sqrt(np.mean(r_in**2))), "straight": float(np.max(np.abs(sm))),
             "wander": float(np.sqrt(np.mean(sm**2))), "u_in": ui,
-            "inliers": idx_ok, "n": int(inl.sum()), "rho": rho, "resid": full_r,
+            "inliers": idx_ok, "n": int(inl.sum()),
             "off_line": _off_line_stretch(r[~inl], np.nonzero(~inl)[0], len(uu), sig)}
 
 
