@@ -32,8 +32,9 @@ def factory():
 
 def test_photoreal_no_wrong_edge_and_no_false_pass(factory):
     s = factory["summary"]
-    # today 17 of 24: the rest are inconclusive with the reason (ambiguous edges, disagreeing roles)
-    assert s["measured"] >= 17, s
+    # today 20 of 24: the rest are inconclusive with the reason (a top side the edges alone put on the
+    # fixed steel edge beside it, a corner hidden by a magnet)
+    assert s["measured"] >= 20, s
     assert s["wrong_edges"] == 0, s  # an error of centimetres is another edge
     assert s["false_passes"] == 0, s
     for c in factory["cases"]:

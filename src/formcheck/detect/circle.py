@@ -19,12 +19,11 @@ from scipy import ndimage
 
 from ..design import Circle
 from ..geometry import to_3d
-from .bands import coarse_step_mm
 from .circle_coarse import Coarse, coarse_circle, foot_parallax, unit_vectors
 from .circlefit import fit_circle
 from .params import GuidedParams
 from .result import ContourMeasurement
-from .subpixel import FineImage, sample_gradient
+from .subpixel import FineImage, fine_halfwidth_mm, sample_gradient
 
 __all__ = ["measure_circle", "fit_circle", "MIN_SEEN_ROUND", "MAX_GAP_DEG"]
 
@@ -119,7 +118,7 @@ def _fine(img: FineImage, co: Coarse, z, gsd, p: GuidedParams) -> tuple | str:
     """Two fine passes (a wide one, then one centred on its fit) and the fit on the points that carry
     the circle: ``(profiles, fit, used (indices of the fitted points), edge-on pull of each (mm))``,
     or why it cannot be measured."""
-    h = p.fine_halfwidth_mm or max(3.0, 2.5 * coarse_step_mm(gsd) + 1.0)
+    h = fine_halfwidth_mm(gsd, p)
     centre, r = co.centre, co.radius
     for hw in (max(2 * h, 8.0), h):
         prof = _edge_pass(img, centre, r, z, gsd, hw, co)

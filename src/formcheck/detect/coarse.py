@@ -204,16 +204,21 @@ def gather(
     width_range_mm: tuple[float, float],
     parallax_mm: float | None,
     strip_mm: float,
+    min_face_mm: float = 0.0,
 ) -> SideEvidence:
     """Find the straight lines of a side's two bands and score each as the inner top edge (as
-    itself, or as the inner foot), over the whole range of profile widths."""
+    itself, or as the inner foot), over the whole range of profile widths.
+
+    The table band is used only where the inner face's parallax exceeds ``min_face_mm`` (and three
+    coarse steps): on a narrower face the fine window around the foot also holds the top edge's
+    image, and the two cannot be told apart."""
     dv = S.dv
     if S.valid < 0.5:
         return SideEvidence(S, [], [], 0.0, "the band lies mostly outside the image", search_mm)
     top = fill_nan(S.top)
     foot: np.ndarray | None = None
     face_w = 0.0
-    if S.foot is not None and parallax_mm is not None and abs(parallax_mm) > max(4.0, 3.0 * dv):
+    if S.foot is not None and parallax_mm is not None and abs(parallax_mm) > max(4.0, 3.0 * dv, min_face_mm):
         foot, face_w = fill_nan(S.foot), abs(parallax_mm)
     thr = 0.25 * min_contrast
     lines_top = [

@@ -37,7 +37,7 @@ import numpy as np
 from .bands import Line
 from .coarse import SideEvidence
 
-__all__ = ["ROLE_NAMES", "Section", "learn_width", "size_adjustments", "choose"]
+__all__ = ["ROLE_NAMES", "Section", "width_candidates", "size_adjustments", "choose"]
 
 
 #: Report names of the edges that can carry a side.
@@ -80,13 +80,19 @@ class Section:
         return abs(self.contrast.get(role, 0.0)) >= min_contrast
 
 
-def learn_width(sides: list[SideEvidence], tol: float) -> float | None:
-    """The profile width that best explains all sides together: argmax over widths of the sum over
-    sides of the best proposal's score with that width (the profiles of one pallet share a width).
-    None when fewer than two sides show an outer top edge."""
+def width_candidates(sides: list[SideEvidence], *, k: int = 3) -> list[float]:
+    """Profile widths worth choosing the sides with, best first: the local maxima over widths of the
+    sum over sides of the best proposal's score with that width (the profiles of one pallet share a
+    width), the ``k`` highest. Only widths at which at least two sides show an outer top edge count;
+    empty when there is none.
+
+    The sum counts only proposals made from the lines found in the bands: an outer top edge whose
+    inner top edge has no contrast (a glossy top beside a lit inner face) proposes its side only once
+    the width is known. So the sum can rank a wrong width first, and the caller chooses among these
+    with every proposal (:func:`formcheck.detect.guided`)."""
     sides = [s for s in sides if s.proposals]
     if not sides:
-        return None
+        return []
     widths = sides[0].proposals[0].widths
     total = np.zeros(len(widths))
     n_outer = np.zeros(len(widths))
@@ -102,11 +108,14 @@ def learn_width(sides: list[SideEvidence], tol: float) -> float | None:
             has = np.where(better, w > 0, has)
         total += best
         n_outer += has
-    ok = n_outer >= 2
-    if not ok.any():
-        return None
-    k = int(np.argmax(np.where(ok, total, -1.0)))
-    return float(widths[k])
+    t = np.where(n_outer >= 2, total, -np.inf)
+    if not np.isfinite(t).any():
+        return []
+    left = np.r_[-np.inf, t[:-1]]
+    right = np.r_[t[1:], -np.inf]
+    peak = np.isfinite(t) & (t > left) & (t >= right)
+    order = np.flatnonzero(peak)[np.argsort(-t[peak], kind="stable")]
+    return [float(widths[i]) for i in order[:k]]
 
 
 def size_adjustments(

@@ -46,11 +46,11 @@ from ..geometry import opposite_sides
 from ..imaging.transfer import resolve
 from .bands import Band, contour_bands, face_geometry, sample_side
 from .coarse import gather, with_outer_proposals
-from .crosssection import Section, choose, learn_width, size_adjustments
+from .crosssection import Section, choose, size_adjustments, width_candidates
 from .params import GuidedParams, parse_params
 from .result import ContourMeasurement, Detection, SideStats
 from .side import measure_side, mid_var
-from .subpixel import FineImage, fine_two_pass, fit_problem
+from .subpixel import FineImage, fine_halfwidth_mm, fine_two_pass, fit_problem
 
 __all__ = ["detect", "GuidedParams", "MAX_GSD_MM"]
 
@@ -58,6 +58,11 @@ __all__ = ["detect", "GuidedParams", "MAX_GSD_MM"]
 #: Coarsest ground sampling the guided detector measures at, mm per pixel: beyond it a profile's top
 #: face is a couple of pixels wide and its edges cannot be told apart.
 MAX_GSD_MM = 10.0
+
+#: A learned profile width is confirmed when the sides' fine widths agree to this (mm, one profile's
+#: standard deviation): the profiles of one stock are rolled to a few tenths, and the fine fits are
+#: good to a few tenths too.
+CONFIRM_WIDTH_STD_MM = 1.0
 
 
 def detect(gray: np.ndarray, camera: Camera, design: Design, **params) -> Detection:
@@ -190,16 +195,22 @@ def _coarse_stage(img: FineImage, design: Design, gsd: float, p: GuidedParams, d
                 max_angle_deg=p.max_angle_deg,
                 min_support=0.8 * p.min_fraction_seen,
                 parallax_mm=f[0],
+                min_face_mm=2.0 * fine_halfwidth_mm(gsd, p),
                 **kw,
             )
             for b, f in zip(bands, faces[cid])
         ]
     width, width_src, tol = (float(width_design), "design", 2.0) if width_design else (None, None, 3.0)
-    if width is None:
-        width = learn_width(evidence["outline"], tol)
-        width_src = None if width is None else "learned from the sides where both top edges are seen"
     pairs = {c.id: opposite_sides(c.corners_mm) for c in design.contours}
-    sections = _choose_all(evidence, pairs, width, tol, kw)
+    learned = None
+    if width is None:
+        width, learned = _learn_width(
+            img, evidence["outline"], bands_of["outline"], pairs["outline"], z_of["outline"], gsd, tol, kw, p
+        )
+        width_src = None if width is None else "learned from the sides where both top edges are seen"
+    rest = {cid: ev for cid, ev in evidence.items() if learned is None or cid != "outline"}
+    sections = {"outline": learned} if learned is not None else {}
+    sections.update(_choose_all(rest, pairs, width, tol, kw))
     diag["profile_width_mm"] = width
     diag["profile_width_source"] = width_src
     if all(sec.line is None for sec in sections["outline"]):
@@ -218,6 +229,30 @@ def _coarse_stage(img: FineImage, design: Design, gsd: float, p: GuidedParams, d
     if fine_width is None and width_design:
         fine_width = (float(width_design), 0.2, 1)  # as designed: a rolled profile's width to a few tenths
     return _Coarse(img, bands_of, faces, z_of, sections, fine_width)
+
+
+def _learn_width(img: FineImage, evidence: list, bands: list, pairs: list, z, gsd, tol: float, kw: dict, p):
+    """The profile width and the outline's sections chosen with it: ``(width, sections)``, or
+    ``(None, None)`` when no two sides show an outer top edge.
+
+    The widths of :func:`width_candidates` are tried best first, each with every proposal (also the
+    outer top edges whose inner top edge has no contrast); the first that the fine fits confirm
+    wins, else the first: both top edges of at least two sides found, straight, along the side
+    (:func:`_fine_width`), and the sides agreeing on the width to ``CONFIRM_WIDTH_STD_MM`` (one
+    rolled profile stock; two sides that "agree" on a width millimetres apart measured two
+    different things)."""
+    cands = width_candidates(evidence)
+    first = None
+    for w in cands:
+        secs = _choose_all({"outline": evidence}, {"outline": pairs}, w, tol, kw)["outline"]
+        if first is None:
+            first = (w, secs)
+        if len(cands) == 1:
+            break
+        fine = _fine_width(img, bands, secs, z, gsd, p)
+        if fine is not None and fine[1] <= CONFIRM_WIDTH_STD_MM:
+            return w, secs
+    return first if first is not None else (None, None)
 
 
 def _choose_all(evidence: dict, pairs: dict, width: float | None, tol: float, kw: dict) -> dict:

@@ -20,7 +20,7 @@ from .bands import Band, Line, coarse_step_mm
 from .linefit import robust_line
 from .params import GuidedParams
 
-__all__ = ["FineImage", "edge_points", "fine_two_pass", "fit_problem"]
+__all__ = ["FineImage", "edge_points", "fine_halfwidth_mm", "fine_two_pass", "fit_problem"]
 
 
 @dataclass(frozen=True)
@@ -32,6 +32,12 @@ class FineImage:
     tr: Transfer
     camera: Camera
     fine_cache: dict
+
+
+def fine_halfwidth_mm(gsd: float, p: GuidedParams) -> float:
+    """Half-width (mm) of the fine window around a coarse line: the parameter's, else enough to hold
+    a coarse line's error of a step or two and the edge's blur."""
+    return p.fine_halfwidth_mm or max(3.0, 2.5 * coarse_step_mm(gsd) + 1.0)
 
 
 def edge_points(
@@ -53,7 +59,7 @@ def edge_points(
     around the coarse line, and its peak is refined by a parabola through the log of the three
     samples around it (exact for a Gaussian-blurred step).
     """
-    h = halfwidth_mm or p.fine_halfwidth_mm or max(3.0, 2.5 * coarse_step_mm(gsd) + 1.0)
+    h = halfwidth_mm or fine_halfwidth_mm(gsd, p)
     du = max(3.0 * gsd, 0.5)  # a profile every third pixel: neighbours share the blur anyway
     n_u = int(np.clip((band.length - 2 * p.end_margin_mm) / du, 10, 6000))
     u = np.linspace(p.end_margin_mm, band.length - p.end_margin_mm, n_u)
@@ -134,7 +140,7 @@ def fine_two_pass(img: FineImage, band, z, gsd, line: Line, s: int, p: GuidedPar
     window reaches (the width pass, whose coarse outer line carries the coarse width's error), else
     only the normal window. Results are kept in ``img.fine_cache`` (the width pass and the side's
     measurement fit the same edges)."""
-    h = p.fine_halfwidth_mm or max(3.0, 2.5 * coarse_step_mm(gsd) + 1.0)
+    h = fine_halfwidth_mm(gsd, p)
     h1 = max(2 * h, 8.0)
     key = (band.start.tobytes(), band.d.tobytes(), float(z), round(line.v0, 9), round(line.slope, 12), s)
     hit = img.fine_cache.get(key)
@@ -142,11 +148,14 @@ def fine_two_pass(img: FineImage, band, z, gsd, line: Line, s: int, p: GuidedPar
         hit = img.fine_cache[key] = _fine_fit(img, band, z, gsd, line, s, p, h, h1)
     u, v, fit = hit
     if fit is not None:
-        # the fine line may follow the edge a little off the coarse one (within the normal window: the
-        # coarse line is good to a step or two), never wander to another edge
+        # the fine line may follow the edge a little off the coarse one, never wander to another edge:
+        # at the side's middle within the normal window (the coarse line is good to a step or two
+        # there), and along the side within the wide window, which the first pass searched (the
+        # coarse line's angle is good to a step over the side's length, a few millimetres at its ends)
         ui = u[fit["inliers"]]
         a, b = fit["beta"]
-        if np.any(np.abs(a + b * ui - line.at(ui)) > (h1 if wide else h)):
+        um = 0.5 * (u[0] + u[-1])
+        if abs(a + b * um - line.at(um)) > (h1 if wide else h) or np.any(np.abs(a + b * ui - line.at(ui)) > h1):
             fit = None
     return u, v, fit
 

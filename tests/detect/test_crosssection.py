@@ -1,0 +1,110 @@
+"""The cross-section's choices on bands whose edges are known (log light, no camera)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from formcheck.detect import guided
+from formcheck.detect.bands import SideSamples
+from formcheck.detect.coarse import gather
+from formcheck.detect.crosssection import width_candidates
+from formcheck.detect.params import GuidedParams
+
+P = GuidedParams()
+DV = 1.5
+V = np.arange(-96.5, 247.0 + DV / 2, DV)
+U = np.linspace(80.0, 2000.0, 64)
+KW = dict(search_mm=80.0, min_contrast=P.min_contrast, width_range_mm=(20.0, 150.0), strip_mm=P.strip_mm)
+
+
+def _band(pieces, rng):
+    """A band whose level (log light) is ``level`` from each ``v_from`` on, blurred by 1.5 mm, with noise."""
+    prof = np.full(len(V), pieces[0][1])
+    for v_from, level in pieces:
+        prof[v_from <= V] = level
+    k = np.exp(-0.5 * (np.arange(-3, 4) * DV / 1.5) ** 2)
+    prof = np.convolve(np.pad(prof, 3, mode="edge"), k / k.sum(), mode="valid")
+    return (prof[:, None] + 0.02 * rng.standard_normal((len(V), len(U)))).astype(np.float32)
+
+
+def _evidence(top, foot=None, parallax=None, min_face_mm=0.0):
+    S = SideSamples(U, V, DV, top, foot, 1.0)
+    return gather(
+        S,
+        max_angle_deg=P.max_angle_deg,
+        min_support=0.8 * P.min_fraction_seen,
+        parallax_mm=parallax,
+        min_face_mm=min_face_mm,
+        **KW,
+    )
+
+
+GLOSSY = [(-1e9, 3.1), (60.0, 0.5), (92.0, 3.1)]  # top as bright as the concrete, a dark gap beyond
+CLEAR = [(-1e9, 2.0), (0.0, 5.5), (60.0, 4.6)]
+
+
+def _fine_width_of_the_true_profile(spread=0.0):
+    """A stand-in for the fine width (:func:`formcheck.detect.guided._fine_width`), which needs an
+    image: a side's fine fits find both top edges where its chosen section puts the true 60 mm
+    profile (inner top edge at v = 0, within the fine window); ``spread`` (mm) is added to side 1's
+    width."""
+
+    def fine(img, bands, secs, z, gsd, p):
+        got = [
+            60.0 + (spread if k == 1 else 0.0)
+            for k, s in enumerate(secs)
+            if s.line is not None
+            and s.width_mm is not None
+            and abs(s.line.v0) < 3.0
+            and abs(s.line.v0 + s.width_mm - 60.0) < 8.0
+        ]
+        return None if len(got) < 2 else (float(np.mean(got)), max(float(np.std(got)) * np.sqrt(2), 0.2), len(got))
+
+    return fine
+
+
+def _sides():
+    rng = np.random.default_rng(3)
+    return [_evidence(_band(b, rng)) for b in (GLOSSY, CLEAR, GLOSSY, CLEAR)]
+
+
+def test_the_width_is_the_first_candidate_the_fine_fits_confirm(monkeypatch):
+    """Two opposite sides have a glossy top as bright as the concrete before it (no inner top edge)
+    and a dark 32 mm gap beyond the 60 mm profile; the other two show both top edges. The lines' own
+    proposals favour the gap's width (a dark-topped profile), which the fine fits do not confirm; the
+    next width, which they do, is taken, and with it every side stands on its inner top edge."""
+    evs = _sides()
+    cands = width_candidates(evs)
+    assert cands[0] < 40.0 and any(50.0 <= c <= 65.0 for c in cands), cands
+    monkeypatch.setattr(guided, "_fine_width", _fine_width_of_the_true_profile())
+    w, secs = guided._learn_width(None, evs, [None] * 4, [(0, 2), (1, 3)], -200.0, 1.0, 3.0, KW, P)
+    # widths are tried every 3 mm and an edge's step window reaches a few mm: the fine stage refines
+    assert w is not None and 50.0 <= w <= 65.0, w
+    assert sum(s.line is not None and abs(s.line.v0) < 3.0 for s in secs) >= 2
+    # chosen again with the fine width, as the coarse stage does: every side on its inner top edge
+    secs = guided._choose_all({"outline": evs}, {"outline": [(0, 2), (1, 3)]}, 60.0, 2.0, KW)["outline"]
+    assert all(s.line is not None and s.ambiguous is None and abs(s.line.v0) < 3.0 for s in secs)
+
+
+def test_a_width_the_sides_disagree_on_is_not_confirmed(monkeypatch):
+    """Two sides whose fine widths lie millimetres apart measured two different things: the width is
+    not confirmed, and the lines' own best is kept (whose glossy sides stay undecided, never moved
+    to another edge by a width nothing confirmed)."""
+    evs = _sides()
+    monkeypatch.setattr(guided, "_fine_width", _fine_width_of_the_true_profile(spread=4.0))
+    w, _ = guided._learn_width(None, evs, [None] * 4, [(0, 2), (1, 3)], -200.0, 1.0, 3.0, KW, P)
+    assert w == width_candidates(evs)[0]
+
+
+def test_a_narrow_inner_face_lends_no_foot():
+    """The table band is used only where the inner face's parallax exceeds the fine window: on a face a
+    few millimetres wide the foot's window also holds the top edge's image."""
+    rng = np.random.default_rng(4)
+    top = _band([(-1e9, 2.5), (-8.0, 1.8), (0.0, 4.0), (60.0, 3.0)], rng)
+    foot = _band([(-1e9, 2.5), (0.0, 1.8), (8.0, 4.0), (68.0, 3.0)], rng)
+    narrow = _evidence(top, foot, parallax=-8.0, min_face_mm=9.5)
+    assert narrow.face_w == 0.0
+    assert all("foot" not in p.contrast for p in narrow.proposals)
+    wide = _evidence(top, foot, parallax=-8.0, min_face_mm=6.0)
+    assert wide.face_w == 8.0
+    assert any("foot" in p.contrast for p in wide.proposals)

@@ -1,0 +1,40 @@
+"""Fine edge fits on a generated scene whose edges are known."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from formcheck.design import edge_height_mm
+from formcheck.detect.bands import Line, contour_bands
+from formcheck.detect.params import GuidedParams
+from formcheck.detect.subpixel import FineImage, fine_halfwidth_mm, fine_two_pass
+from formcheck.imaging.transfer import resolve
+from formcheck.synth import Deviations, generate
+
+
+def test_a_coarse_line_a_little_off_in_angle_still_finds_its_edge(design, camera):
+    """The coarse search's angle is good to a step over the side: its line may stand more than the
+    fine window off the edge at the side's ends, and the fit still follows the edge (it stays within
+    the window at the middle), to the same line as from an exact start."""
+    sc = generate(design, camera, Deviations())
+    p = GuidedParams()
+    z = edge_height_mm(design)
+    gsd = camera.gsd_mm([*design.outline.corners_mm.mean(axis=0), z])
+    h = fine_halfwidth_mm(gsd, p)
+    band = contour_bands(design.outline)[0]
+    um = 0.5 * band.length
+
+    def fit(line, sign):
+        img = FineImage(sc.image, resolve(camera.transfer, sc.image.dtype), camera, {})
+        return fine_two_pass(img, band, z, gsd, line, sign, p)
+
+    sign = next(s for s in (1, -1) if fit(Line(0.0, 0.0, um), s)[2] is not None)  # the edge's polarity
+    exact = fit(Line(0.0, 0.0, um), sign)[2]
+    assert abs(exact["beta"] @ [1.0, um]) < 0.1  # the side stands on its design line
+    slope = 1.4 * h / um  # the ends 1.4 windows off, the middle on the edge
+    u, _, off = fit(Line(0.0, slope, um), sign)
+    assert off is not None
+    ui = u[off["inliers"]]
+    assert np.max(np.abs(off["beta"] @ np.vstack([np.ones_like(ui), ui]) - slope * (ui - um))) > h
+    assert abs((off["beta"] - exact["beta"]) @ [1.0, um]) < 0.05
+    assert abs(off["beta"][1] - exact["beta"][1]) < 1e-4
