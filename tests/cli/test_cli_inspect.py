@@ -246,15 +246,14 @@ def test_more_bad_inputs_exit_2(scene_dir, tmp_path):
     assert line.endswith(" comma-separated numbers, got 'a,b' (see 'formcheck synth --help')"), line
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="cli/synth.py bug: --distortion's message counts the numbers given as the "
-    "numbers expected (_floats(distortion, len(distortion.split(',')), ...)): 'a,b' is told "
-    "'expected 2 comma-separated numbers' (the lens model takes 4, 5, 8, 12 or 14)",
-)
 def test_distortion_message_says_what_it_takes(tmp_path):
+    """The lens model takes 4, 5, 8, 12 or 14 coefficients: the message says so, not how many were given."""
     line = error(run("synth", tmp_path / "s2", "--distortion", "a,b"))
-    assert "expected 2 " not in line, line
+    assert "expected 4, 5, 8, 12 or 14 comma-separated numbers, got 'a,b'" in line, line
+    line = error(run("synth", tmp_path / "s2", "--distortion", "0.1,0.2,0,0,0,0"))
+    assert "expected 4, 5, 8, 12 or 14 comma-separated numbers, got 6" in line, line
+    line = error(run("synth", tmp_path / "s2", "--placement", "1"))
+    assert "--placement: expected 2 or 3 comma-separated numbers, got 1" in line, line
 
 
 @pytest.mark.parametrize(

@@ -54,16 +54,20 @@ LIMITS = {
 
 
 def _floats(text, n, name):
+    """The comma-separated numbers of option ``name``: ``n`` of them (an int, or a tuple of the counts
+    allowed), finite and within the option's limit."""
+    counts = (n,) if isinstance(n, int) else tuple(n)
+    want = str(counts[0]) if len(counts) == 1 else ", ".join(map(str, counts[:-1])) + f" or {counts[-1]}"
     try:
         vals = [float(x) for x in str(text).split(",")]
     except ValueError:
-        raise click.BadParameter(f"{name}: expected {n} comma-separated numbers, got {text!r}") from None
-    if len(vals) != n:
-        raise click.BadParameter(f"{name}: expected {n} comma-separated numbers, got {len(vals)}")
+        raise click.BadParameter(f"{name}: expected {want} comma-separated numbers, got {text!r}") from None
+    if len(vals) not in counts:
+        raise click.BadParameter(f"{name}: expected {want} comma-separated numbers, got {len(vals)}")
     lim = LIMITS.get(name)
     if not all(math.isfinite(v) for v in vals) or (lim is not None and any(abs(v) > lim for v in vals)):
         raise click.BadParameter(
-            f"{name}: expected {n} finite numbers"
+            f"{name}: expected {want} finite numbers"
             + (f" within ±{lim:g}" if lim is not None else "")
             + f", got {text!r}"
         )
@@ -75,16 +79,11 @@ PANEL_OPTIONS = ("width", "height", "thickness", "offsets", "rotations", "placem
 
 
 def _dist(distortion) -> tuple:
-    dist = _floats(distortion, len(distortion.split(",")), "--distortion")
-    if len(dist) not in (4, 5, 8, 12, 14):
-        raise click.BadParameter("--distortion: 4, 5, 8, 12 or 14 OpenCV coefficients")
-    return dist
+    return _floats(distortion, (4, 5, 8, 12, 14), "--distortion")  # OpenCV's lens models
 
 
 def _placement(placement) -> tuple:
-    pl = _floats(placement, len(placement.split(",")), "--placement")
-    if len(pl) not in (2, 3):
-        raise click.BadParameter("--placement: dx,dy or dx,dy,deg")
+    pl = _floats(placement, (2, 3), "--placement")  # dx,dy or dx,dy,deg
     if len(pl) == 3 and abs(pl[2]) > 45:
         raise click.BadParameter(f"--placement: the rotation must be within ±45 degrees, got {pl[2]:g}")
     return pl

@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.optimize import least_squares
 
-from .linefit import off_line_stretch
+from .linefit import neighbour_correlation, off_line_stretch, tukey_weights
 
 __all__ = ["fit_circle"]
 
@@ -64,17 +64,14 @@ def fit_circle(points_mm, gsd_mm: float) -> dict | None:
     if len(P) < 8:
         return None
     beta, w = _majority_start(P, 0.5 * gsd_mm)
+    sig = 0.05 * gsd_mm
     for it in range(8):
         w_old = w
         if it > 0:  # a Gauss-Newton step per reweighting (the start is close); least squares at the end
             sw = np.sqrt(w)
             beta = beta - np.linalg.lstsq(_jacobian(beta, P, sw), _residuals(beta, P, sw), rcond=None)[0]
         res = _residuals(beta, P, 1.0)
-        if it < 3:  # the robust scale settles within a few iterations; then only the weights move
-            rs = res[w > 0] if np.count_nonzero(w) > 5 else res
-            sig = max(1.4826 * float(np.median(np.abs(rs - np.median(rs)))), 0.05 * gsd_mm)
-        c = 4.685 * sig
-        w = np.where(np.abs(res) < c, (1 - (res / c) ** 2) ** 2, 0.0)
+        w, sig = tukey_weights(res, w, sig, it, 0.05 * gsd_mm, about_median=True)
         if it > 2 and np.max(np.abs(w - w_old)) < 1e-3:
             break
     inl = np.abs(res) < max(3.0 * sig, 0.25 * gsd_mm)
@@ -83,9 +80,7 @@ def fit_circle(points_mm, gsd_mm: float) -> dict | None:
     sol = least_squares(_residuals, beta, _jacobian, method="lm", args=(P[inl], np.ones(int(inl.sum()))))
     J, r_in = sol.jac, sol.fun
     JtJ_inv = np.linalg.inv(J.T @ J)
-    a0, a1 = r_in[:-1] - r_in[:-1].mean(), r_in[1:] - r_in[1:].mean()
-    den = np.sqrt((a0 @ a0) * (a1 @ a1))
-    rho = float(np.clip((a0 @ a1) / den, 0.0, 0.95)) if len(r_in) > 10 and den > 0 else 0.0
+    rho = neighbour_correlation(r_in)
     noise_var = float(r_in @ r_in) / max(len(r_in) - 3, 1) * (1 + rho) / (1 - rho)
     return {
         "centre": sol.x[:2],

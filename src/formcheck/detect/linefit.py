@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["wls_line", "initial_line", "robust_line"]
+__all__ = ["wls_line", "initial_line", "robust_line", "tukey_weights", "neighbour_correlation"]
 
 
 def wls_line(x, y, w):
@@ -44,6 +44,31 @@ def initial_line(uu, vv, tol, n_seg: int = 6):
     return np.array([a[k], b[k]])
 
 
+def tukey_weights(r, w, sig: float, it: int, floor: float, about_median: bool = False):
+    """One reweighting of an iteratively reweighted Tukey fit: ``(weights, scale)`` for residuals ``r``.
+
+    The scale (1.4826 × the median absolute residual of the points still weighted, about 0 or, with
+    ``about_median``, about their median; at least ``floor``) is re-estimated in the first three
+    iterations ``it`` only: it settles within a few, then only the weights move. The weights are
+    Tukey's biweight with c = 4.685 scales."""
+    if it < 3:
+        rs = r[w > 0] if np.count_nonzero(w) > 5 else r
+        dev = rs - np.median(rs) if about_median else rs
+        sig = max(1.4826 * float(np.median(np.abs(dev))), floor)
+    c = 4.685 * sig
+    return np.where(np.abs(r) < c, (1 - (r / c) ** 2) ** 2, 0.0), sig
+
+
+def neighbour_correlation(r) -> float:
+    """Correlation (0 to 0.95) of neighbouring residuals along an edge, 0 for 10 or fewer: a fit's
+    variance is inflated by (1 + ρ)/(1 − ρ) for it."""
+    if len(r) <= 10:
+        return 0.0
+    a0, a1 = r[:-1] - r[:-1].mean(), r[1:] - r[1:].mean()
+    den = np.sqrt((a0 @ a0) * (a1 @ a1))
+    return float(np.clip((a0 @ a1) / den, 0.0, 0.95)) if den > 0 else 0.0
+
+
 def robust_line(u, v, ok, gsd):
     """Tukey IRLS fit of v = a + b·u on ok points; returns dict or None."""
     uu, vv = u[ok], v[ok]
@@ -52,16 +77,13 @@ def robust_line(u, v, ok, gsd):
     floor = 0.05 * gsd
     beta = initial_line(uu, vv, max(0.25 * gsd, 3 * floor))
     w = np.ones_like(uu)
+    sig = floor
     for it in range(8):
         w_old = w
         if it > 0:
             beta, _ = wls_line(uu, vv, w)
         r = vv - (beta[0] + beta[1] * uu)
-        if it < 3:  # the robust scale settles within a few iterations; then only the weights move
-            rs = r[w > 0] if np.count_nonzero(w) > 5 else r
-            sig = max(1.4826 * float(np.median(np.abs(rs))), floor)  # about the line, not the residuals' median
-        c = 4.685 * sig
-        w = np.where(np.abs(r) < c, (1 - (r / c) ** 2) ** 2, 0.0)
+        w, sig = tukey_weights(r, w, sig, it, floor)  # the scale about the line, not the residuals' median
         if it > 2 and np.max(np.abs(w - w_old)) < 1e-3:
             break
     inl = np.abs(r) < max(3.0 * sig, 0.25 * gsd)
@@ -73,12 +95,7 @@ def robust_line(u, v, ok, gsd):
     dof = max(inl.sum() - 2, 1)
     s2 = float(r_in @ r_in / dof)
     # correlation of neighbouring residuals along the side inflates the variance
-    rho = 0.0
-    if len(r_in) > 10:
-        a0, a1 = r_in[:-1] - r_in[:-1].mean(), r_in[1:] - r_in[1:].mean()
-        den = np.sqrt((a0 @ a0) * (a1 @ a1))
-        if den > 0:
-            rho = float(np.clip((a0 @ a1) / den, 0.0, 0.95))
+    rho = neighbour_correlation(r_in)
     infl = (1 + rho) / (1 - rho)
     cov = s2 * infl * XtX_inv
     # straightness: residuals smoothed over ~50 mm, largest excursion
