@@ -41,24 +41,29 @@ def _evidence(top, foot=None, parallax=None, min_face_mm=0.0):
 
 GLOSSY = [(-1e9, 3.1), (60.0, 0.5), (92.0, 3.1)]  # top as bright as the concrete, a dark gap beyond
 CLEAR = [(-1e9, 2.0), (0.0, 5.5), (60.0, 4.6)]
+EDGES = {0: (60.0, 92.0), 1: (0.0, 60.0), 2: (60.0, 92.0), 3: (0.0, 60.0)}  # each side's straight edges
+WIDE_MM = 8.0  # the fine stage's wide window (the coarse width's error it can follow)
 
 
-def _fine_width_of_the_true_profile(spread=0.0):
+def _fine_width_on_known_edges(spread=0.0):
     """A stand-in for the fine width (:func:`formcheck.detect.guided._fine_width`), which needs an
-    image: a side's fine fits find both top edges where its chosen section puts the true 60 mm
-    profile (inner top edge at v = 0, within the fine window); ``spread`` (mm) is added to side 1's
-    width."""
+    image, on bands whose edges are known: on each side whose section sees both top edges, the fine
+    fits find the true edges nearest its inner and outer top edge within the wide window, and the
+    side's width is their distance (``spread`` mm added to side 1's); ``(mean, std, sides)`` of at
+    least two sides, else None."""
 
     def fine(img, bands, secs, z, gsd, p):
-        got = [
-            60.0 + (spread if k == 1 else 0.0)
-            for k, s in enumerate(secs)
-            if s.line is not None
-            and s.width_mm is not None
-            and abs(s.line.v0) < 3.0
-            and abs(s.line.v0 + s.width_mm - 60.0) < 8.0
-        ]
-        return None if len(got) < 2 else (float(np.mean(got)), max(float(np.std(got)) * np.sqrt(2), 0.2), len(got))
+        got = []
+        for k, s in enumerate(secs):
+            if s.line is None or s.width_mm is None or not (s.seen("top", 0.1) and s.seen("outer", 0.1)):
+                continue
+            e = np.array(EDGES[k])
+            inner, outer = e[np.argmin(np.abs(e - s.line.v0))], e[np.argmin(np.abs(e - s.line.v0 - s.width_mm))]
+            if abs(inner - s.line.v0) <= WIDE_MM and abs(outer - s.line.v0 - s.width_mm) <= WIDE_MM and outer > inner:
+                got.append(outer - inner + (spread if k == 1 else 0.0))
+        if len(got) < 2:
+            return None
+        return float(np.mean(got)), max(float(np.std(got)) * np.sqrt(len(got)), 0.2), len(got)
 
     return fine
 
@@ -71,19 +76,24 @@ def _sides():
 def test_the_width_is_the_first_candidate_the_fine_fits_confirm(monkeypatch):
     """Two opposite sides have a glossy top as bright as the concrete before it (no inner top edge)
     and a dark 32 mm gap beyond the 60 mm profile; the other two show both top edges. The lines' own
-    proposals favour the gap's width (a dark-topped profile), which the fine fits do not confirm; the
-    next width, which they do, is taken, and with it every side stands on its inner top edge."""
+    proposals favour a narrow width, at which the glossy sides take the gap for a dark-topped
+    profile: its fine width (32 mm) lies beyond the step windows' reach of that candidate, so it is
+    not confirmed. The next width is, and chosen again with its fine width (as the coarse stage
+    does) every side stands on its inner top edge."""
     evs = _sides()
     cands = width_candidates(evs)
     assert cands[0] < 40.0 and any(50.0 <= c <= 65.0 for c in cands), cands
-    monkeypatch.setattr(guided, "_fine_width", _fine_width_of_the_true_profile())
+    fine = _fine_width_on_known_edges()
+    monkeypatch.setattr(guided, "_fine_width", fine)
     w, secs = guided._learn_width(None, evs, [None] * 4, [(0, 2), (1, 3)], -200.0, 1.0, 3.0, KW, P)
-    # widths are tried every 3 mm and an edge's step window reaches a few mm: the fine stage refines
     assert w is not None and 50.0 <= w <= 65.0, w
-    assert sum(s.line is not None and abs(s.line.v0) < 3.0 for s in secs) >= 2
-    # chosen again with the fine width, as the coarse stage does: every side on its inner top edge
-    secs = guided._choose_all({"outline": evs}, {"outline": [(0, 2), (1, 3)]}, 60.0, 2.0, KW)["outline"]
+    got = fine(None, None, secs, None, None, None)
+    assert got is not None and abs(got[0] - 60.0) < 0.5, got
+    secs = guided._choose_all({"outline": evs}, {"outline": [(0, 2), (1, 3)]}, got[0], 2.0, KW)["outline"]
     assert all(s.line is not None and s.ambiguous is None and abs(s.line.v0) < 3.0 for s in secs)
+    # the narrow width is what the old rule (the ranking's best) kept: the glossy sides on the gap
+    narrow = guided._choose_all({"outline": evs}, {"outline": [(0, 2), (1, 3)]}, cands[0], 3.0, KW)["outline"]
+    assert abs(narrow[0].line.v0 - 60.0) < 3.0 and abs(narrow[2].line.v0 - 60.0) < 3.0
 
 
 def test_a_width_the_sides_disagree_on_is_not_confirmed(monkeypatch):
@@ -91,7 +101,7 @@ def test_a_width_the_sides_disagree_on_is_not_confirmed(monkeypatch):
     not confirmed, and the lines' own best is kept (whose glossy sides stay undecided, never moved
     to another edge by a width nothing confirmed)."""
     evs = _sides()
-    monkeypatch.setattr(guided, "_fine_width", _fine_width_of_the_true_profile(spread=4.0))
+    monkeypatch.setattr(guided, "_fine_width", _fine_width_on_known_edges(spread=4.0))
     w, _ = guided._learn_width(None, evs, [None] * 4, [(0, 2), (1, 3)], -200.0, 1.0, 3.0, KW, P)
     assert w == width_candidates(evs)[0]
 

@@ -18,6 +18,7 @@ from scipy import ndimage
 from ..geometry import to_3d
 from .bands import coarse_step_mm, log_light
 from .circlefit import fit_circle
+from .coarse import step_windows_mm
 from .params import GuidedParams
 from .subpixel import FineImage
 
@@ -202,7 +203,7 @@ def _score(img: FineImage, c, r, z, dv, p: GuidedParams) -> tuple:
     same radius (anything lying on the table appears at another radius there); weighted like a side's
     edges (:func:`formcheck.detect.coarse._edge_terms`)."""
     theta = np.linspace(0.0, 2 * np.pi, int(np.clip(np.pi * r / dv, 48, 180)), endpoint=False)
-    a, b = 1.5 * dv, 1.5 * dv + 6.0
+    a, b = step_windows_mm(dv)
     hold = max(2 * dv, min(p.strip_mm, 0.5 * r))
     t = np.arange(-min(hold + b, r - dv), a + b + dv / 2, dv)
     L = ray_light(img, c, r, t, theta, z)

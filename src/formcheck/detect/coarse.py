@@ -16,7 +16,7 @@ import numpy as np
 from .bands import Line, SideSamples
 from .linefit import wls_line
 
-__all__ = ["Proposal", "SideEvidence", "BandSums", "gather", "with_outer_proposals", "WIDTH_STEP"]
+__all__ = ["Proposal", "SideEvidence", "BandSums", "gather", "with_outer_proposals", "WIDTH_STEP", "step_windows_mm"]
 
 
 # ------------------------------------------------------------------ lines in a band
@@ -270,6 +270,13 @@ def with_outer_proposals(
     return SideEvidence(S, ev.lines_top, props, ev.face_w, ev.reason, ev.search_mm)
 
 
+def step_windows_mm(dv: float) -> tuple[float, float]:
+    """``(a, b)``: a step is scored between windows from ``a`` to ``b`` (mm) either side of its line,
+    clear of the edge's blur (``a``, 1.5 coarse steps) and reaching 6 mm beyond; ``b`` is how far a
+    proposal's edge may stand from the edge that scored it."""
+    return 1.5 * dv, 1.5 * dv + 6.0
+
+
 #: Widths are tried every WIDTH_STEP coarse steps (the step windows reach a few mm either way).
 WIDTH_STEP = 2
 
@@ -289,7 +296,7 @@ def _propose_all(ev: SideEvidence, top: BandSums, foot, lines: list, min_contras
         return []
     S = ev.samples
     dv = S.dv
-    a, b = 1.5 * dv, 1.5 * dv + 6.0
+    a, b = step_windows_mm(dv)
     face_w = ev.face_w
     w_min = width_range[0]
     B = np.array([(ln.at(top.u) - S.v[0]) / dv for ln in lines])  # (n_p, Nu) row of each line per column

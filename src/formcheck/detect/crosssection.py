@@ -35,7 +35,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .bands import Line
-from .coarse import SideEvidence
+from .coarse import SideEvidence, step_windows_mm
 
 __all__ = ["ROLE_NAMES", "Section", "width_candidates", "size_adjustments", "choose"]
 
@@ -159,7 +159,7 @@ def choose(ev: SideEvidence, width: float | None, tol: float, adjust: np.ndarray
         scored = [(t[0], t[1] + float(a)) + t[2:] for t, a in zip(scored, adjust)]
     scored.sort(key=lambda t: -t[1])
     p, score, w_used, outer = scored[0]
-    apart = max(10.0, 1.8 * (1.5 * ev.samples.dv + 6.0))
+    apart = max(10.0, 1.8 * step_windows_mm(ev.samples.dv)[1])
     # a prior may only confirm what the edges say: where it would decide between two different edges,
     # the side is ambiguous (a prior that picks an edge can turn a gross error into a false pass)
     prior_decided = abs(raw.line.v0 - p.line.v0) > apart

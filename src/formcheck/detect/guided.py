@@ -45,7 +45,7 @@ from ..design import Contour, Design, edge_height_mm
 from ..geometry import opposite_sides
 from ..imaging.transfer import resolve
 from .bands import Band, contour_bands, face_geometry, sample_side
-from .coarse import gather, with_outer_proposals
+from .coarse import gather, step_windows_mm, with_outer_proposals
 from .crosssection import Section, choose, size_adjustments, width_candidates
 from .params import GuidedParams, parse_params
 from .result import ContourMeasurement, Detection, SideStats
@@ -195,7 +195,7 @@ def _coarse_stage(img: FineImage, design: Design, gsd: float, p: GuidedParams, d
                 max_angle_deg=p.max_angle_deg,
                 min_support=0.8 * p.min_fraction_seen,
                 parallax_mm=f[0],
-                min_face_mm=2.0 * fine_halfwidth_mm(gsd, p),
+                min_face_mm=fine_halfwidth_mm(gsd, p) + 2.0 * gsd,
                 **kw,
             )
             for b, f in zip(bands, faces[cid])
@@ -237,10 +237,11 @@ def _learn_width(img: FineImage, evidence: list, bands: list, pairs: list, z, gs
 
     The widths of :func:`width_candidates` are tried best first, each with every proposal (also the
     outer top edges whose inner top edge has no contrast); the first that the fine fits confirm
-    wins, else the first: both top edges of at least two sides found, straight, along the side
-    (:func:`_fine_width`), and the sides agreeing on the width to ``CONFIRM_WIDTH_STD_MM`` (one
+    wins, else the first. Confirmed: both top edges of at least two sides found, straight, along
+    the side (:func:`_fine_width`); the sides agreeing on the width to ``CONFIRM_WIDTH_STD_MM`` (one
     rolled profile stock; two sides that "agree" on a width millimetres apart measured two
-    different things)."""
+    different things); and that width within the step windows' reach of the candidate (a fine fit
+    that found its edge farther away found another one)."""
     cands = width_candidates(evidence)
     first = None
     for w in cands:
@@ -250,7 +251,8 @@ def _learn_width(img: FineImage, evidence: list, bands: list, pairs: list, z, gs
         if len(cands) == 1:
             break
         fine = _fine_width(img, bands, secs, z, gsd, p)
-        if fine is not None and fine[1] <= CONFIRM_WIDTH_STD_MM:
+        reach = step_windows_mm(evidence[0].samples.dv)[1]  # how far off the edge a coarse width can stand
+        if fine is not None and fine[1] <= CONFIRM_WIDTH_STD_MM and abs(fine[0] - w) <= reach:
             return w, secs
     return first if first is not None else (None, None)
 
