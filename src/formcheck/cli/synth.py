@@ -67,7 +67,7 @@ def _floats(text, n, name):
     lim = LIMITS.get(name)
     if not all(math.isfinite(v) for v in vals) or (lim is not None and any(abs(v) > lim for v in vals)):
         raise click.BadParameter(
-            f"{name}: expected {want} finite numbers"
+            f"{name}: expected {len(vals)} finite numbers"
             + (f" within ±{lim:g}" if lim is not None else "")
             + f", got {text!r}"
         )
