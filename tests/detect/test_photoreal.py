@@ -36,6 +36,7 @@ def test_photoreal_no_wrong_edge_and_no_false_pass(factory):
     # fixed steel edge beside it, a corner hidden by a magnet)
     assert s["measured"] >= 20, s
     assert s["wrong_edges"] == 0, s  # an error of centimetres is another edge
+    assert s["sides_wrong_edge"] == 0 and s["sides_measured"] >= 85, s  # also in the cases not fully measured
     assert s["false_passes"] == 0, s
     for c in factory["cases"]:
         if c["expected"] in ("fail", "not-pass"):

@@ -25,6 +25,8 @@ SUMMARY_KEYS = {
     "mae_o_deg",
     "bias_mm",
     "wrong_edges",
+    "sides_wrong_edge",
+    "sides_measured",
     "false_passes",
     "within_U",
     "verdicts_right",
@@ -32,6 +34,8 @@ SUMMARY_KEYS = {
 
 
 def _truth(sc, expected, lie_mm=0.0):
+    """The scene's truth as ../shared/scenes writes it; ``lie_mm`` added to the width and to the
+    right side's offset (a truth the image does not show)."""
     t = sc.truth
     return {
         "image": "image.png",
@@ -40,7 +44,7 @@ def _truth(sc, expected, lie_mm=0.0):
             "width_mm": t["width_deviation_mm"] + lie_mm,
             "height_mm": t["height_deviation_mm"],
             "orientation_deg": {n: t["sides"][n]["orientation_deviation_deg"] for n in SIDES},
-            "offset_mm": {n: t["sides"][n]["offset_mm"] for n in SIDES},
+            "offset_mm": {n: t["sides"][n]["offset_mm"] + (lie_mm if n == "right" else 0.0) for n in SIDES},
         },
     }
 
@@ -86,6 +90,7 @@ def test_photoreal_summary_keys_and_counts(scored):
     assert [c["case"] for c in scored["cases"]] == ["c0", "c1", "c2", "c3"]
     assert [c["verdict"] for c in scored["cases"]] == ["pass", "fail", "inconclusive", "pass"]
     assert s["wrong_edges"] == 1  # c3's 9 mm "error"
+    assert (s["sides_wrong_edge"], s["sides_measured"]) == (1, 12)  # c3's right side; c2 has none
     assert s["false_passes"] == 1  # c3: a pass where the truth says fail
     assert s["verdicts_right"] == 3  # c0, c1, and c2 (not-pass: inconclusive counts)
     assert scored["cases"][2]["errors"] == []
@@ -167,7 +172,8 @@ def test_render_md_has_its_sections(scored, tmp_path):
     assert "- `formcheck inspect --help`: 300.0 ms (min 250.0);" in lines
     m = scored["summary"]
     row = next(ln for ln in lines if ln.startswith(f"| {m['measured']}/{m['cases']} |"))
-    assert f"| {m['wrong_edges']} | {m['false_passes']} |" in row and f"| {m['verdicts_right']} |" in row
+    assert f"| {m['wrong_edges']} ({m['sides_wrong_edge']} of {m['sides_measured']}) | {m['false_passes']} |" in row
+    assert f"| {m['verdicts_right']} |" in row
     assert md.count("dw_mm     paper") == 2  # Table 1 beside the paper, in the accuracy and the validation run
     assert md.endswith("\n") and "`absent`" not in md
 

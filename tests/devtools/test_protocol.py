@@ -11,6 +11,7 @@ from formcheck.devtools.protocol import (
     PAPER_TABLE_1,
     SIZE_VALUES_MM,
     ValidationSpec,
+    _side_offsets,
     grid,
     run_case,
     subset,
@@ -146,3 +147,29 @@ def test_run_case_compares_with_the_truth():
     assert abs(row["err_dol_deg"]) < 0.01 and abs(row["err_dor_deg"]) < 0.01
     assert row["truth_in_tolerance"] is False and row["verdict"] == "fail"  # 10 mm short
     assert np.isfinite(row["U_dw_mm"]) and row["U_dw_mm"] > 0
+    assert row["sides_measured"] == 4 and row["sides_wrong_edge"] == 0
+
+
+def test_a_side_on_another_edge_is_counted_also_where_the_scene_is_not_fully_measured():
+    """A side standing centimetres off its true offset is counted as on another edge, whatever became
+    of the rest of the scene; a side not measured is not counted at all."""
+    truth = {"sides": {n: {"offset_mm": 1.0} for n in ("top", "right", "bottom", "left")}}
+    rep = {
+        "sides": {"top": {"offset_mm": 1.2}, "right": {"offset_mm": 61.0}, "bottom": {"offset_mm": None}, "left": {}}
+    }
+    assert _side_offsets(rep, truth) == {"sides_measured": 2, "sides_wrong_edge": 1}
+    rows = [
+        {
+            "detector": "guided",
+            "measured": False,
+            "verdict": "inconclusive",
+            "sides_measured": 2,
+            "sides_wrong_edge": 1,
+        },
+        {"detector": "guided", "measured": False, "verdict": "fail", "sides_measured": 3, "sides_wrong_edge": 0},
+    ]
+    st = summarize(rows)["guided"]
+    assert (st["sides_measured"], st["sides_wrong_edge"]) == (5, 1)
+    assert "sides measured 5 (in every scene, also those not fully measured), on another edge (over 5 mm off): 1" in (
+        table_text({"guided": st})
+    )

@@ -158,6 +158,10 @@ def _accuracy_md(acc: dict) -> list:
         "disagree leave a side not measured): these scenes are harder than the photoreal `dev_factory` set "
         "below. A side that is not measured no longer sinks its panel: the sides that are measured are still "
         "judged, so most of these scenes, built out of tolerance, are found to fail.",
+        "- Not yet right (issue 7): counting every side measured, also in the scenes the table leaves out because "
+        "a dimension is not measured, a few per cent of the guided detector's sides on the realistic scenes stand "
+        "on another edge, centimetres off with a U of tenths (the `sides measured` line under the table). None of "
+        "their panels passes (they fail or are inconclusive); on `dev_factory` no side does.",
         "",
     ]
     return L
@@ -176,11 +180,12 @@ def _photoreal_md(photo: dict | None) -> list:
             "From `../shared/scenes` (path-traced or flat-shaded sRGB images with truth, from a renderer that is "
             "not ours), inspected in this run:",
             "",
-            "| measured | width MAE | height MAE | max | orientation MAE | bias | wrong edges | false passes | "
+            "| measured | width MAE | height MAE | max | orientation MAE | bias | wrong edges (sides) | false passes | "
             "within U | verdicts right |",
             "|---|---|---|---|---|---|---|---|---|---|",
             f"| {m['measured']}/{m['cases']} | {f(m['mae_w_mm'])} mm | {f(m['mae_h_mm'])} mm | {f(m['max_mm'])} mm | "
-            f"{f(m['mae_o_deg'], 4)}° | {f(m['bias_mm'])} mm | {m['wrong_edges']} | {m['false_passes']} | "
+            f"{f(m['mae_o_deg'], 4)}° | {f(m['bias_mm'])} mm | {m['wrong_edges']} "
+            f"({m.get('sides_wrong_edge', 0)} of {m.get('sides_measured', 0)}) | {m['false_passes']} | "
             f"{f(None if m['within_U'] is None else 100 * m['within_U'], 1)} % | {m['verdicts_right']} |",
             "",
         ]

@@ -39,8 +39,10 @@ def photoreal(set_dir) -> dict | None:
     ``manifest.json`` and per case an image, ``design.json``, ``camera.yaml`` and ``truth.json``).
 
     Returns per case the verdict, the expected verdict and the errors with their U, and a summary:
-    measured, MAE and max of width/height, orientation MAE, wrong edges (over 5 mm), false passes
-    and the fraction of errors within U; None when the set is not there.
+    measured, MAE and max of width/height, orientation MAE, wrong edges (width or height over 5 mm
+    off; and ``sides_wrong_edge``: sides over 5 mm off their true offset, in every case, also those
+    not fully measured), false passes and the fraction of errors within U; None when the set is not
+    there.
     """
 
     root = Path(set_dir)
@@ -56,8 +58,21 @@ def photoreal(set_dir) -> dict | None:
         # fully measured as ../shared/scenes/score.py counts it: width, height, and the orientations
         # of the left, right and bottom sides
         full = len([n for _, _, _, n in named if n in ("width", "height", "left", "right", "bottom")]) == 5
+        # every side measured, also in a case not fully measured: more than 5 mm off is another edge
+        offs = [
+            abs(v - t["deviations"]["offset_mm"][n])
+            for n in SIDES
+            if (v := number_at(rep, "sides", n, "offset_mm")) is not None and n in t["deviations"].get("offset_mm", {})
+        ]
         cases.append(
-            {"case": c["case"], "expected": t["expected"], "verdict": rep["verdict"], "errors": errs, "measured": full}
+            {
+                "case": c["case"],
+                "expected": t["expected"],
+                "verdict": rep["verdict"],
+                "errors": errs,
+                "measured": full,
+                "side_offset_errors_mm": offs,
+            }
         )
 
     def arr(k):
@@ -75,6 +90,8 @@ def photoreal(set_dir) -> dict | None:
         "mae_o_deg": float(o.mean()) if len(o) else None,
         "bias_mm": float(np.mean([e for c in cases for k, e, _ in c["errors"] if k in "wh"])) if len(dims) else None,
         "wrong_edges": int(np.sum(dims > 5.0)),
+        "sides_wrong_edge": sum(e > 5.0 for c in cases for e in c["side_offset_errors_mm"]),
+        "sides_measured": sum(len(c["side_offset_errors_mm"]) for c in cases),
         "false_passes": sum(c["verdict"] == "pass" and c["expected"] in ("fail", "not-pass") for c in cases),
         "within_U": float(np.mean(within)) if within else None,
         "verdicts_right": sum(

@@ -141,6 +141,25 @@ def number_at(d, *keys) -> float | None:
     return float(d) if isinstance(d, (int, float)) and np.isfinite(d) else None
 
 
+#: A side measured this far (mm) from its true offset was measured on another edge (a profile's
+#: edges are centimetres apart; a good side is off by tenths).
+WRONG_EDGE_MM = 5.0
+
+
+def _side_offsets(rep: dict, truth: dict) -> dict:
+    """How many sides the report measured, and how many of them stand more than ``WRONG_EDGE_MM`` off
+    their true offset (another edge), whatever became of the rest of the scene: a scene that is not
+    fully measured does not enter the error table, and its wrong edges must not hide there."""
+    n = wrong = 0
+    for name, side in truth["sides"].items():
+        got = number_at(rep, "sides", name, "offset_mm")
+        if got is None:
+            continue
+        n += 1
+        wrong += abs(got - side["offset_mm"]) > WRONG_EDGE_MM
+    return {"sides_measured": n, "sides_wrong_edge": wrong}
+
+
 def run_case(args) -> list[dict]:
     """Render one case and inspect it with each detector; one row per detector (a shape case:
     :func:`run_shape_case`)."""
@@ -168,6 +187,7 @@ def run_case(args) -> list[dict]:
             "dw_mm": dw,
             "dh_mm": dh,
             "verdict": rep["verdict"],
+            **_side_offsets(rep, t),
         }
         keys: list[tuple[str, ...]] = [("width", "deviation_mm"), ("height", "deviation_mm")]
         keys += [("sides", n, "orientation_deviation_deg") for n in ("left", "right")]
@@ -230,6 +250,9 @@ def summarize(rows: list[dict]) -> dict:
             }
         # decisions against the truth: a "pass" on a scene out of tolerance is the worst error
         stats["false_pass"] = sum(1 for r in rs if r["verdict"] == "pass" and r.get("truth_in_tolerance") is False)
+        if any("sides_measured" in r for r in rs):  # rows of results written before it was counted lack it
+            stats["sides_measured"] = sum(r.get("sides_measured", 0) for r in rs)
+            stats["sides_wrong_edge"] = sum(r.get("sides_wrong_edge", 0) for r in rs)
         stats["verdicts"] = {v: sum(1 for r in rs if r["verdict"] == v) for v in ("pass", "fail", "inconclusive")}
         out[name] = stats
     return out
@@ -263,4 +286,9 @@ def table_text(summary: dict) -> str:
             f"{v.get('inconclusive', 0)}; false passes (pass on a scene out of tolerance): "
             f"{st.get('false_pass', 0)}"
         )
+        if "sides_measured" in st:
+            lines.append(
+                f"{name}: sides measured {st['sides_measured']} (in every scene, also those not fully measured), "
+                f"on another edge (over {WRONG_EDGE_MM:g} mm off): {st['sides_wrong_edge']}"
+            )
     return "\n".join(lines)
