@@ -4,7 +4,8 @@ top edges combined, and their disagreement in the uncertainty."""
 import numpy as np
 import pytest
 
-from formcheck.detect.side import _combine, _Fit
+from formcheck.detect.params import GuidedParams
+from formcheck.detect.side import _combine, _Fit, _lone_check
 
 U = np.linspace(20.0, 2980.0, 400)
 
@@ -52,3 +53,32 @@ def test_two_edges_at_different_angles_widen_the_slope():
     _, cov0, _, _ = _both(0.0)
     _, cov, _, _ = _both(0.0, d_slope=2e-4)  # 0.011° apart
     assert np.sqrt(cov[1, 1]) > 0.3 * 2e-4 > np.sqrt(cov0[1, 1])
+
+
+@pytest.mark.parametrize("role", ["foot", "top"])
+def test_a_side_carried_by_one_edge_is_widened_by_the_outer_edge_it_could_not_use(role):
+    """The outer top edge was fitted but refused for a stretch off its line, the rest of it clean:
+    where it disagrees with the one edge that carries the side beyond their uncertainties, the
+    side's standard uncertainty at its middle grows to about the disagreement; where it agrees,
+    nothing changes."""
+    width = (60.0, 0.2, 4)
+    lone = _fit(1.0, 1e-4)
+    cov0 = np.array(lone["cov"])
+    J = np.array([1.0, 1500.0])
+
+    P = GuidedParams()
+
+    def widened(d_mm, **bad):
+        outer = {**_fit(1.0 + width[0] + d_mm, 1e-4), "n": 380, "rms": 0.05, "off_line": (0.05, 3.0), **bad}
+        fits = {role: _Fit(U, U, lone, 0.0, 1.5), "outer": _Fit(U, U, outer, -200.0, 1.5)}
+        return _lone_check(lone["beta"], cov0, [role], fits, width, 1500.0, P)
+
+    np.testing.assert_allclose(widened(0.05), cov0)  # within the width's 0.2 mm
+    s1, s2 = (np.sqrt(J @ widened(d) @ J) for d in (1.6, 3.2))
+    assert 1.5 < s1 < 1.6 and 3.1 < s2 < 3.2  # the disagreement less what the width's 0.2 mm explains
+    assert widened(1.6)[1, 1] == cov0[1, 1]  # the direction is not touched
+    # an outer edge refused for its residual, not a stretch off its line, says nothing
+    np.testing.assert_allclose(widened(3.2, rms=2.0, off_line=None), cov0)
+    # a side carried by two edges is left as it is
+    both = _lone_check(lone["beta"], cov0, [role, "outer"], {}, width, 1500.0, P)
+    np.testing.assert_allclose(both, cov0)

@@ -151,6 +151,7 @@ def measure_side(
         )
     f = fits[role]
     beta, cov, fit, used = _combine(role, f.fit, clean, width, um)
+    cov = _lone_check(beta, cov, used, fits, width, um, p)
     d["edges_used"] = [ROLE_NAMES[r] for r in used]
     d["polarity"] = "rising" if sec.polarity[role] > 0 else "falling"
     cov, notes = _local_effects(cov, fit, f.u, role, face[1], gsd, f.gsd, p)
@@ -245,6 +246,29 @@ def _disagreement(clean: dict, hgt: dict | None, z, um, gsd, width, p) -> str | 
                 f"by {vf - vo:+.1f} mm: not measured on either"
             )
     return None
+
+
+def _lone_check(beta, cov, used: list, fits: dict, width, um, p: GuidedParams) -> np.ndarray:
+    """A side carried by one edge, widened by its disagreement with the same face's other top edge
+    (for the foot, the outer one) where that edge's fit was refused only for a stretch off its line:
+    one of the two is off by about their disagreement, so its square, beyond what their
+    uncertainties explain, is added to the variance of the side's middle. A fit refused for anything
+    else says nothing; the foot and the top edge differ by the parallax of the height's own error."""
+    other = {"top": "outer", "outer": "top", "foot": "outer"}[used[0]]
+    if len(used) > 1 or other not in fits or width is None:
+        return cov
+    f = fits[other]
+    g = f.fit
+    seen = g["n"] >= max(p.min_points, p.min_fraction_seen * len(f.u)) and g["rms"] <= p.max_rms_px * f.gsd
+    if not (seen and g["off_line"] is not None and abs(g["off_line"][1]) > p.max_step_mm):
+        return cov
+    shift = width[0] if other == "outer" else 0.0  # beta is the inner top edge's line already
+    d_mid = float(np.asarray(beta) @ [1.0, um] - (np.asarray(g["beta"]) @ [1.0, um] - shift))
+    J = np.array([1.0, um])
+    var = float(J @ cov @ J) + mid_var(g, um, "wander_excess") + width[1] ** 2
+    out = np.array(cov, float)
+    out[0, 0] += max(d_mid**2 - var, 0.0)  # the intercept's variance: the middle's alone grows
+    return out
 
 
 def _combine(role: str, fit: dict, clean: dict, width, um):
