@@ -47,9 +47,10 @@ from ..imaging.transfer import resolve
 from .bands import Band, contour_bands, face_geometry, sample_side
 from .coarse import gather, step_windows_mm, with_outer_proposals
 from .crosssection import Section, choose, size_adjustments, width_candidates
+from .linefit import mid_var
 from .params import GuidedParams, parse_params
 from .result import ContourMeasurement, Detection, SideStats
-from .side import measure_side, mid_var
+from .side import measure_side
 from .subpixel import FineImage, fine_halfwidth_mm, fine_two_pass, fit_problem
 
 __all__ = ["detect", "GuidedParams", "MAX_GSD_MM"]
@@ -243,18 +244,19 @@ def _learn_width(img: FineImage, evidence: list, bands: list, pairs: list, z, gs
     different things); and that width within the step windows' reach of the candidate (a fine fit
     that found its edge farther away found another one)."""
     cands = width_candidates(evidence)
+    if not cands:
+        return None, None
+    reach = step_windows_mm(evidence[0].samples.dv)[1]  # how far off the edge a coarse width can stand
     first = None
     for w in cands:
         secs = _choose_all({"outline": evidence}, {"outline": pairs}, w, tol, kw)["outline"]
-        if first is None:
-            first = (w, secs)
+        first = first or (w, secs)
         if len(cands) == 1:
             break
         fine = _fine_width(img, bands, secs, z, gsd, p)
-        reach = step_windows_mm(evidence[0].samples.dv)[1]  # how far off the edge a coarse width can stand
         if fine is not None and fine[1] <= CONFIRM_WIDTH_STD_MM and abs(fine[0] - w) <= reach:
             return w, secs
-    return first if first is not None else (None, None)
+    return first
 
 
 def _choose_all(evidence: dict, pairs: dict, width: float | None, tol: float, kw: dict) -> dict:

@@ -8,7 +8,16 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["wls_line", "initial_line", "robust_line", "tukey_weights", "neighbour_correlation"]
+__all__ = [
+    "wls_line",
+    "initial_line",
+    "robust_line",
+    "tukey_weights",
+    "neighbour_correlation",
+    "mid_var",
+    "slope_var",
+    "widen_at",
+]
 
 
 def wls_line(x, y, w):
@@ -147,3 +156,35 @@ def off_line_stretch(r_out, pos_out, n_ok, sig, min_frac: float = 0.08):
             if best is None or frac > best[0]:
                 best = (float(frac), med)
     return best
+
+
+# ------------------------------------------------------------------ a fitted line's variances
+def mid_var(fit, um, wander: str = "wander") -> float:
+    """Variance of a fitted line's position at u = um: the fit's own, and the edge's local wander
+    averaged over 50 mm stretches (see :func:`formcheck.detect.side.measure_side`). ``wander``: the raw one (which holds the
+    points' smoothed noise: for weights) or ``"wander_excess"`` (beyond it: for a test of agreement)."""
+    J = np.array([1.0, um])
+    return float(J @ fit["cov"] @ J) + fit[wander] ** 2 / max(_span(fit) / 50.0, 1.0)
+
+
+def _span(fit) -> float:
+    """Length (mm) of the stretch of side its inliers cover (1 when unknown)."""
+    return max(float(np.ptp(fit["u_in"])), 1.0) if "u_in" in fit else 1.0
+
+
+def slope_var(fit) -> float:
+    """Variance of a fitted line's slope: the fit's own, and the edge's wander beyond its noise over
+    50 mm stretches (as :func:`mid_var` for its position)."""
+    span = _span(fit)
+    return float(fit["cov"][1, 1]) + 12.0 * fit["wander_excess"] ** 2 / (max(span / 50.0, 1.0) * span**2)
+
+
+def widen_at(cov, um: float, chi2_mid: float, chi2_slope: float) -> np.ndarray:
+    """A line's covariance (intercept at u = 0, slope) with the variances of its position at u = um
+    and of its slope scaled by the chi-squares above 1 (never reduced)."""
+    T = np.array([[1.0, um], [0.0, 1.0]])  # (a, b) -> (position at um, b)
+    c = T @ cov @ T.T
+    k = np.sqrt([max(chi2_mid, 1.0), max(chi2_slope, 1.0)])
+    c = c * np.outer(k, k)
+    Ti = np.array([[1.0, -um], [0.0, 1.0]])
+    return Ti @ c @ Ti.T

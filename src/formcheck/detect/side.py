@@ -16,10 +16,11 @@ from ..camera import Camera
 from ..geometry import to_3d
 from .bands import Band
 from .crosssection import ROLE_NAMES, Section
+from .linefit import mid_var, slope_var, widen_at
 from .params import GuidedParams
 from .subpixel import FineImage, fine_two_pass, fit_problem
 
-__all__ = ["SideResult", "measure_side", "mid_var", "profile_height", "edge_on_pull_px", "fit_stats"]
+__all__ = ["SideResult", "measure_side", "profile_height", "edge_on_pull_px", "fit_stats"]
 
 
 @dataclass(frozen=True)
@@ -32,32 +33,6 @@ class SideResult:
     points_px: np.ndarray | None = None
     notes: tuple = ()
     diag: dict | None = None
-
-
-def mid_var(fit, um, wander: str = "wander") -> float:
-    """Variance of a fitted line's position at u = um: the fit's own, and the edge's local wander
-    averaged over 50 mm stretches (see measure_side). ``wander``: the raw one (which holds the
-    points' smoothed noise: for weights) or ``"wander_excess"`` (beyond it: for a test of agreement)."""
-    J = np.array([1.0, um])
-    span = max(float(np.ptp(fit["u_in"])), 1.0) if "u_in" in fit else 1.0
-    return float(J @ fit["cov"] @ J) + fit[wander] ** 2 / max(span / 50.0, 1.0)
-
-
-def slope_var(fit) -> float:
-    """Variance of a fitted line's slope: the fit's own, and the edge's wander beyond its noise over
-    50 mm stretches (as :func:`mid_var` for its position)."""
-    span = max(float(np.ptp(fit["u_in"])), 1.0) if "u_in" in fit else 1.0
-    return float(fit["cov"][1, 1]) + 12.0 * fit["wander_excess"] ** 2 / (max(span / 50.0, 1.0) * span**2)
-
-
-def _widen(cov, um: float, chi2_mid: float, chi2_slope: float) -> np.ndarray:
-    """A line's covariance (intercept at u = 0, slope) with the variances of its position at u = um
-    and of its slope scaled by the chi-squares above 1 (never reduced)."""
-    T = np.array([[1.0, um], [0.0, 1.0]])  # (a, b) -> (position at um, b)
-    c = T @ cov @ T.T
-    c = c * np.sqrt(np.outer(*(2 * [np.array([max(chi2_mid, 1.0), max(chi2_slope, 1.0)])])))
-    Ti = np.array([[1.0, -um], [0.0, 1.0]])
-    return Ti @ c @ Ti.T
 
 
 #: A side carried by its inner foot alone needs a cross-section seen at least this well (about one
@@ -302,7 +277,7 @@ def _combine(role: str, fit: dict, clean: dict, width, um):
         var_d = mid_var(fit, um, "wander_excess") + mid_var(fo, um, "wander_excess") + var_w
         # and so for their directions (the slopes' variances with the wander's share, as for the offset)
         d_b = float(beta_t[1] - fo["beta"][1])
-        cov = _widen(cov, um, d_mid**2 / max(var_d, 1e-12), d_b**2 / max(slope_var(fit) + slope_var(fo), 1e-18))
+        cov = widen_at(cov, um, d_mid**2 / max(var_d, 1e-12), d_b**2 / max(slope_var(fit) + slope_var(fo), 1e-18))
         fit = {
             **fit,
             "straight": max(fit["straight"], fo["straight"]),
@@ -337,8 +312,9 @@ def _local_effects(cov, fit: dict, u, role: str, face_px, gsd, g, p: GuidedParam
             f"{100 * fr:.0f}% of its edge stands {off:+.2f} mm off the line through the rest; "
             "uncertainty raised accordingly"
         )
-    if role == "top" and edge_on_pull_px(face_px, p) > 0:
-        bias = edge_on_pull_px(face_px, p) * gsd
+    pull = edge_on_pull_px(face_px, p) if role == "top" else 0.0
+    if pull > 0:
+        bias = pull * gsd
         cov[0, 0] += bias**2
         notes.append(
             f"its inner face is seen nearly edge-on ({face_px:.1f} px wide); uncertainty raised by {2 * bias:.2f} mm"

@@ -11,7 +11,7 @@ import numpy as np
 
 from ..design import SIDE_NAMES
 from ..pipeline import inspect
-from .protocol import number_at
+from .protocol import WRONG_EDGE_MM, number_at, side_offset_errors
 
 __all__ = ["photoreal"]
 
@@ -59,11 +59,7 @@ def photoreal(set_dir) -> dict | None:
         # of the left, right and bottom sides
         full = len([n for _, _, _, n in named if n in ("width", "height", "left", "right", "bottom")]) == 5
         # every side measured, also in a case not fully measured: more than 5 mm off is another edge
-        offs = [
-            abs(v - t["deviations"]["offset_mm"][n])
-            for n in SIDES
-            if (v := number_at(rep, "sides", n, "offset_mm")) is not None and n in t["deviations"].get("offset_mm", {})
-        ]
+        offs = side_offset_errors(rep, t["deviations"].get("offset_mm", {}))
         cases.append(
             {
                 "case": c["case"],
@@ -89,8 +85,8 @@ def photoreal(set_dir) -> dict | None:
         "max_mm": float(dims.max()) if len(dims) else None,
         "mae_o_deg": float(o.mean()) if len(o) else None,
         "bias_mm": float(np.mean([e for c in cases for k, e, _ in c["errors"] if k in "wh"])) if len(dims) else None,
-        "wrong_edges": int(np.sum(dims > 5.0)),
-        "sides_wrong_edge": sum(e > 5.0 for c in cases for e in c["side_offset_errors_mm"]),
+        "wrong_edges": int(np.sum(dims > WRONG_EDGE_MM)),
+        "sides_wrong_edge": sum(e > WRONG_EDGE_MM for c in cases for e in c["side_offset_errors_mm"]),
         "sides_measured": sum(len(c["side_offset_errors_mm"]) for c in cases),
         "false_passes": sum(c["verdict"] == "pass" and c["expected"] in ("fail", "not-pass") for c in cases),
         "within_U": float(np.mean(within)) if within else None,

@@ -146,18 +146,22 @@ def number_at(d, *keys) -> float | None:
 WRONG_EDGE_MM = 5.0
 
 
+def side_offset_errors(rep: dict, true_offsets_mm: dict) -> list[float]:
+    """|measured − true| offset (mm) of every side the report measured, by the truth's side names,
+    whatever became of the rest of the scene."""
+    return [
+        abs(got - true)
+        for name, true in true_offsets_mm.items()
+        if (got := number_at(rep, "sides", name, "offset_mm")) is not None
+    ]
+
+
 def _side_offsets(rep: dict, truth: dict) -> dict:
     """How many sides the report measured, and how many of them stand more than ``WRONG_EDGE_MM`` off
-    their true offset (another edge), whatever became of the rest of the scene: a scene that is not
-    fully measured does not enter the error table, and its wrong edges must not hide there."""
-    n = wrong = 0
-    for name, side in truth["sides"].items():
-        got = number_at(rep, "sides", name, "offset_mm")
-        if got is None:
-            continue
-        n += 1
-        wrong += abs(got - side["offset_mm"]) > WRONG_EDGE_MM
-    return {"sides_measured": n, "sides_wrong_edge": wrong}
+    their true offset (another edge): a scene that is not fully measured does not enter the error
+    table, and its wrong edges must not hide there."""
+    errs = side_offset_errors(rep, {n: s["offset_mm"] for n, s in truth["sides"].items()})
+    return {"sides_measured": len(errs), "sides_wrong_edge": sum(e > WRONG_EDGE_MM for e in errs)}
 
 
 def run_case(args) -> list[dict]:
