@@ -6,8 +6,8 @@ import numpy as np
 
 from formcheck.detect import guided
 from formcheck.detect.bands import SideSamples
-from formcheck.detect.coarse import gather
-from formcheck.detect.crosssection import width_candidates
+from formcheck.detect.coarse import gather, step_windows_mm
+from formcheck.detect.crosssection import choose, width_candidates
 from formcheck.detect.params import GuidedParams
 
 P = GuidedParams()
@@ -118,3 +118,29 @@ def test_a_narrow_inner_face_lends_no_foot():
     wide = _evidence(top, foot, parallax=-8.0, min_face_mm=6.0)
     assert wide.face_w == 8.0
     assert any("foot" in p.contrast for p in wide.proposals)
+
+
+def test_an_ambiguous_side_keeps_the_other_explanation():
+    """A faint profile at 0 and a bright profile-like structure 72 mm beyond (a fixed steel edge of
+    about the profile's width): the edges alone prefer the far one, the placement prior the near one, so the
+    side is ambiguous, and the section keeps the other explanation, decided, for the fine fits to
+    weigh (:func:`formcheck.detect.side._by_fine_fits`)."""
+    rng = np.random.default_rng(5)
+    twin = [(-1e9, 2.0), (0.0, 2.3), (60.0, 2.0), (72.0, 5.5), (132.0, 2.0)]
+    ev = _evidence(_band(twin, rng))
+    sec = choose(ev, 60.0, 2.0)
+    assert sec.line is not None and sec.alternative is not None
+    alt = sec.alternative
+    assert alt.ambiguous is None and alt.alternative is None and alt.line is not None
+    edges = np.array([0.0, 72.0])  # the other explanation stands on another of the edges
+    reach = step_windows_mm(DV)[1]  # a coarse line stands within the step windows of its edge
+    assert np.min(np.abs(edges - alt.line.v0)) < reach and abs(alt.line.v0 - sec.line.v0) > 10.0
+    assert alt.polarity and alt.width_mm is not None and alt.score <= sec.score  # scores with the priors
+    assert sec.ambiguous is not None and "the edges alone put it" in sec.ambiguous
+
+
+def test_a_side_with_one_explanation_has_no_alternative_worth_a_fit():
+    rng = np.random.default_rng(6)
+    sec = choose(_evidence(_band(CLEAR, rng)), 60.0, 2.0)
+    assert sec.line is not None and abs(sec.line.v0) < 3.0 and sec.ambiguous is None
+    assert sec.alternative is None or sec.runner_up < P.ambiguity * sec.score

@@ -1,11 +1,15 @@
 """One side's line from the edges of its profile (:mod:`formcheck.detect.side`): the inner and outer
-top edges combined, and their disagreement in the uncertainty."""
+top edges combined, and their disagreement in the uncertainty; an ambiguous side decided by the fine
+fits of its two explanations."""
 
 import numpy as np
 import pytest
 
+from formcheck.detect import side
+from formcheck.detect.bands import Band, Line
+from formcheck.detect.combine import Fit, combine, lone_check
+from formcheck.detect.crosssection import Section
 from formcheck.detect.params import GuidedParams
-from formcheck.detect.side import _combine, _Fit, _lone_check
 
 U = np.linspace(20.0, 2980.0, 400)
 
@@ -25,8 +29,8 @@ def _fit(a, b, sd=0.05):
 
 def _both(d_mm, d_slope=0.0, width=(60.0, 0.2, 4)):
     top = _fit(1.0, 1e-4)
-    outer = _Fit(U, U, _fit(1.0 + width[0] + d_mm, 1e-4 + d_slope), -200.0, 1.5)
-    return _combine("top", top, {"outer": outer}, width, 1500.0)
+    outer = Fit(U, U, _fit(1.0 + width[0] + d_mm, 1e-4 + d_slope), -200.0, 1.5)
+    return combine("top", top, {"outer": outer}, width, 1500.0)
 
 
 def test_two_edges_that_agree_keep_their_combined_uncertainty():
@@ -70,8 +74,8 @@ def test_a_side_carried_by_one_edge_is_widened_by_the_outer_edge_it_could_not_us
 
     def widened(d_mm, **bad):
         outer = {**_fit(1.0 + width[0] + d_mm, 1e-4), "n": 380, "rms": 0.05, "off_line": (0.05, 3.0), **bad}
-        fits = {role: _Fit(U, U, lone, 0.0, 1.5), "outer": _Fit(U, U, outer, -200.0, 1.5)}
-        return _lone_check(lone["beta"], cov0, [role], fits, width, 1500.0, P)
+        fits = {role: Fit(U, U, lone, 0.0, 1.5), "outer": Fit(U, U, outer, -200.0, 1.5)}
+        return lone_check(lone["beta"], cov0, [role], fits, width, 1500.0, P)
 
     np.testing.assert_allclose(widened(0.05), cov0)  # within the width's 0.2 mm
     s1, s2 = (np.sqrt(J @ widened(d) @ J) for d in (1.6, 3.2))
@@ -80,5 +84,82 @@ def test_a_side_carried_by_one_edge_is_widened_by_the_outer_edge_it_could_not_us
     # an outer edge refused for its residual, not a stretch off its line, says nothing
     np.testing.assert_allclose(widened(3.2, rms=2.0, off_line=None), cov0)
     # a side carried by two edges is left as it is
-    both = _lone_check(lone["beta"], cov0, [role, "outer"], {}, width, 1500.0, P)
+    both = lone_check(lone["beta"], cov0, [role, "outer"], {}, width, 1500.0, P)
     np.testing.assert_allclose(both, cov0)
+
+
+# ------------------------------------------------------------------ an ambiguous side, decided finely
+def _res(reason=None, **diag):
+    return side.SideResult(reason, beta=None if reason else np.array([0.0, 0.0]), diag=diag)
+
+
+ONE_FACE = _res(height={"height_mm": 200.1})
+ONE_WIDTH = _res(width_gap=(0.3, 1.0))
+NOT_FACE = _res("its inner top edge and its inner foot imply a profile -40 mm off", not_one_face=True)
+NOT_WIDTH = _res(width_gap=(2.5, 1.0))  # measured, but its top edges stand 2.5 mm off the width
+WORN = _res(width_gap=(1.4, 1.0))  # off by more than one limit, less than two: a worn true profile may
+LONE = _res()  # one edge: says nothing of the profile
+
+
+@pytest.mark.parametrize(
+    "res, one, not_one",
+    [
+        (ONE_FACE, True, False),
+        (ONE_WIDTH, True, False),
+        (NOT_FACE, False, True),
+        (NOT_WIDTH, False, True),
+        (WORN, False, False),
+        (LONE, False, False),
+    ],
+)
+def test_what_makes_one_profile(res, one, not_one):
+    assert side._one_profile(res) is one
+    assert (side._not_one_profile(res) is not None) is not_one
+
+
+def _ambiguous():
+    alt = Section(Line(75.0, 0.0, 1500.0), {"top": 1.0}, {"top": 1}, score=2.0, width_mm=60.0)
+    return Section(
+        Line(0.0, 0.0, 1500.0),
+        {"top": 0.5},
+        {"top": 1},
+        score=1.8,
+        runner_up=2.0,
+        width_mm=60.0,
+        runner_up_v0=75.0,
+        ambiguous="two edges",
+        alternative=alt,
+    )
+
+
+@pytest.mark.parametrize(
+    "near, far, measured_on",
+    [
+        (ONE_FACE, NOT_WIDTH, 0.0),
+        (NOT_FACE, ONE_WIDTH, 75.0),
+        (ONE_FACE, ONE_WIDTH, None),
+        (ONE_FACE, WORN, None),
+        (LONE, NOT_FACE, None),
+        (NOT_FACE, NOT_WIDTH, None),
+    ],
+)
+def test_an_ambiguous_side_is_measured_only_where_one_explanation_is_a_profile_and_the_other_is_not(
+    monkeypatch, near, far, measured_on
+):
+    """Measured on one explanation only when its edges make one profile and the other's clearly do
+    not; otherwise the side keeps its reason (ambiguous), whatever the priors preferred."""
+    got = {0.0: near, 75.0: far}
+
+    def fake(img, band, sec, *a):
+        assert sec.ambiguous is None and sec.runner_up == 0.0  # each measured as if decided
+        return got[sec.line.v0]
+
+    monkeypatch.setattr(side, "_measure_section", fake)
+    band = Band(np.zeros(2), np.array([1.0, 0.0]), np.array([0.0, -1.0]), 3000.0)
+    r = side.measure_side(None, band, _ambiguous(), (-40.0, 30.0), -200.0, 1.0, 1.0, (60.0, 0.2, 4), GuidedParams())
+    if measured_on is None:
+        assert r.reason is not None and r.reason.startswith("ambiguous"), r.reason
+    else:
+        assert r is not got[measured_on] and r.reason is None and r.diag is not None
+        assert "is refused" in r.diag["decided_by"] and r.notes and "two explanations" in r.notes[-1]
+        assert f"{75.0 - 2 * measured_on:+.0f} mm away" in r.diag["decided_by"]

@@ -30,7 +30,7 @@ shadow multiplies the light on both sides of an edge and leaves it unchanged.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -75,6 +75,9 @@ class Section:
     reason: str | None = None
     runner_up_v0: float | None = None
     ambiguous: str | None = None  # why the side cannot be decided (the other fields say between what)
+    #: The other explanation of an ambiguous side, as a decided section (the fine fits may still
+    #: tell the two apart: :func:`formcheck.detect.side.measure_side`).
+    alternative: Section | None = None
 
     def seen(self, role: str, min_contrast: float) -> bool:
         return abs(self.contrast.get(role, 0.0)) >= min_contrast
@@ -163,33 +166,40 @@ def choose(ev: SideEvidence, width: float | None, tol: float, adjust: np.ndarray
     # a prior may only confirm what the edges say: where it would decide between two different edges,
     # the side is ambiguous (a prior that picks an edge can turn a gross error into a false pass)
     prior_decided = abs(raw.line.v0 - p.line.v0) > apart
-    contrast = dict(p.contrast)
-    if w_used is not None and np.isfinite(outer):
-        contrast["outer"] = outer
-    runner, runner_v0 = 0.0, None
-    for q, sc, _, _ in scored[1:]:
+    runner, runner_v0, alt = 0.0, None, None
+    for q in scored[1:]:
         # another explanation: a different edge, beyond the reach of the step windows (1.5 dv + 6 mm
         # each way), not the same one found again at a slightly different angle or offset
-        if abs(q.line.v0 - p.line.v0) > apart:
-            runner, runner_v0 = sc, q.line.v0
+        if abs(q[0].line.v0 - p.line.v0) > apart:
+            runner, runner_v0, alt = q[1], q[0].line.v0, q
             break
     if prior_decided:
+        alt = next(t for t in scored if t[0] is raw)
         runner, runner_v0 = max(runner, score), raw.line.v0
         reason = (
             f"the edges alone put it {raw.line.v0 - p.line.v0:+.0f} mm from where the design's size and "
             "position would: two different edges, not decided by the image"
         )
-        return Section(
-            p.line,
-            dict(p.contrast),
-            {},
-            score=score,
-            runner_up=runner,
-            width_mm=w_used,
-            runner_up_v0=runner_v0,
-            ambiguous=reason,
-        )
+        return replace(_section(scored[0], runner, runner_v0, alt), ambiguous=reason)
     if score <= 0:
-        return Section(None, contrast, {}, reason="no edge with the profile's cross-section along it")
+        return Section(None, _contrast(scored[0]), {}, reason="no edge with the profile's cross-section along it")
+    return _section(scored[0], runner, runner_v0, alt)
+
+
+def _contrast(t: tuple) -> dict:
+    p, _, w_used, outer = t
+    contrast = dict(p.contrast)
+    if w_used is not None and np.isfinite(outer):
+        contrast["outer"] = outer
+    return contrast
+
+
+def _section(t: tuple, runner: float, runner_v0: float | None, alt: tuple | None) -> Section:
+    """A decided section from a scored proposal ``(proposal, score, width used, outer step)``, with the
+    runner-up's score and position, and the runner-up's own section as the alternative."""
+    contrast = _contrast(t)
     pol = {r: (1 if c > 0 else -1) for r, c in contrast.items() if np.isfinite(c) and c != 0}
-    return Section(p.line, contrast, pol, score=score, runner_up=runner, width_mm=w_used, runner_up_v0=runner_v0)
+    other = None if alt is None else _section(alt, t[1], t[0].line.v0, None)
+    return Section(
+        t[0].line, contrast, pol, score=t[1], runner_up=runner, width_mm=t[2], runner_up_v0=runner_v0, alternative=other
+    )

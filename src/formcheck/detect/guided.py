@@ -357,6 +357,7 @@ def _fine_width(img, bands, sections, z, gsd, p):
         (band, sec)
         for band, sec in zip(bands, sections)
         if sec.line is not None
+        and sec.ambiguous is None
         and sec.width_mm is not None
         and sec.seen("top", 2 * p.min_contrast)
         and sec.seen("outer", 2 * p.min_contrast)

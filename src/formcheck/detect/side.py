@@ -8,19 +8,18 @@ agree with each other; the top edge with the foot gives the profile height.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
-from ..camera import Camera
 from ..geometry import to_3d
 from .bands import Band
+from .combine import Fit, combine, edge_on_pull_px, fit_stats, local_effects, lone_check, profile_height, width_gap
 from .crosssection import ROLE_NAMES, Section
-from .linefit import mid_var, slope_var, widen_at
 from .params import GuidedParams
 from .subpixel import FineImage, fine_two_pass, fit_problem
 
-__all__ = ["SideResult", "measure_side", "profile_height", "edge_on_pull_px", "fit_stats"]
+__all__ = ["SideResult", "measure_side"]
 
 
 @dataclass(frozen=True)
@@ -38,24 +37,6 @@ class SideResult:
 #: A side carried by its inner foot alone needs a cross-section seen at least this well (about one
 #: and a half of its edges): the foot lies among magnets, grime and the profiles' shadows.
 FOOT_ALONE_SCORE = 1.2
-
-
-#: Weight of the outer top edge (less the width) beside the inner top edge when both are clean.
-OUTER_WEIGHT = 0.33
-
-
-@dataclass(frozen=True)
-class _Fit:
-    """One role's fine fit: the edge points' u, v (mm), the fit, its plane z and its GSD (mm/px)."""
-
-    u: np.ndarray
-    v: np.ndarray
-    fit: dict
-    z: float
-    gsd: float
-
-    def as_tuple(self):
-        return self.u, self.v, self.fit, self.z, self.gsd
 
 
 def measure_side(
@@ -88,8 +69,61 @@ def measure_side(
     """
     d = _side_diag(sec, face)
     why = _refusal(sec, p)
+    if why is not None and why.startswith("ambiguous") and sec.alternative is not None:
+        return _by_fine_fits(img, band, sec, face, z, gsd, gsd_foot, width, p, why, d)
     if why is not None:
         return SideResult(why, diag=d)
+    return _measure_section(img, band, sec, face, z, gsd, gsd_foot, width, p, d)
+
+
+def _by_fine_fits(img, band, sec: Section, face, z, gsd, gsd_foot, width, p, why: str, d: dict) -> SideResult:
+    """An ambiguous side decided by the fine fits, or refused with ``why``.
+
+    The coarse windows reach millimetres either way, so another structure (the pallet's fixed steel
+    edge with the gap before it) can pass there for the profile's cross-section. The fine fits can
+    tell: the top edge and the foot of one profile make a face of the design's height, and its two
+    top edges stand the profile's width apart. The side is measured on one explanation when its
+    edges make one profile (:func:`_one_profile`) and the other's clearly do not
+    (:func:`_not_one_profile`); else it stays ambiguous."""
+    alt = sec.alternative
+    if alt is None or alt.line is None or sec.line is None:
+        return SideResult(why, diag=d)
+    mine = _measure_section(
+        img, band, replace(sec, ambiguous=None, runner_up=0.0), face, z, gsd, gsd_foot, width, p, dict(d)
+    )
+    other = _measure_section(img, band, replace(alt, runner_up=0.0), face, z, gsd, gsd_foot, width, p, {})
+    apart = alt.line.v0 - sec.line.v0
+    for a, b, dv in ((mine, other, apart), (other, mine, -apart)):
+        no = _not_one_profile(b)
+        if _one_profile(a) and no is not None:
+            note = f"two explanations at first; the other one, {dv:+.0f} mm away, is refused: {no}"
+            return replace(a, notes=a.notes + (note,), diag={**(a.diag or {}), "decided_by": note})
+    return SideResult(why, diag=d)
+
+
+def _one_profile(res: SideResult) -> bool:
+    """Measured on edges that make one profile: a face of the design's height, or two top edges the
+    profile's width apart."""
+    dg = res.diag or {}
+    gap = dg.get("width_gap")
+    return res.reason is None and ("height" in dg or (gap is not None and abs(gap[0]) <= gap[1]))
+
+
+def _not_one_profile(res: SideResult) -> str | None:
+    """Why an explanation's edges cannot be one profile's (refused by :func:`_disagreement`, or two top
+    edges farther from the width than twice what one profile's may be), or None. (The foot and outer
+    edge's own check, at once the limit, is a fine one: here it counts at twice the limit too.)"""
+    dg = res.diag or {}
+    if dg.get("not_one_face"):
+        return res.reason
+    gap = dg.get("width_gap")
+    if gap is not None and abs(gap[0]) > 2.0 * gap[1]:
+        return f"its edges stand {gap[0]:+.1f} mm off the profile's width from each other (limit ±{gap[1]:.1f} mm)"
+    return None
+
+
+def _measure_section(img, band, sec: Section, face, z, gsd, gsd_foot, width, p: GuidedParams, d: dict) -> SideResult:
+    """Measure a decided section: fine fits of its roles, their checks, the combined line."""
     roles = [
         r
         for r in ("top", "foot", "outer")
@@ -114,8 +148,11 @@ def measure_side(
         f0 = next(iter(fits.values()))
         return SideResult(fit_problem(f0.as_tuple(), p), stats=fit_stats(f0.fit, len(f0.u)), diag=d)
     hgt = _height(img, band, clean, face, z, p)
+    if "outer" in clean and width is not None and ("top" in clean or "foot" in clean):
+        d["width_gap"] = width_gap(clean, "top" if "top" in clean else "foot", um, gsd, width, p)
     why = _disagreement(clean, hgt, z, um, gsd, width, p)
     if why is not None:
+        d["not_one_face"] = why.startswith("its inner top edge and its inner foot imply")
         return SideResult(why, diag=d)
     role = next(r for r in ("top", "outer", "foot") if r in clean)  # the foot, among magnets and grime, last
     if role == "foot" and sec.score < FOOT_ALONE_SCORE:
@@ -125,11 +162,11 @@ def measure_side(
             diag=d,
         )
     f = fits[role]
-    beta, cov, fit, used = _combine(role, f.fit, clean, width, um)
-    cov = _lone_check(beta, cov, used, fits, width, um, p)
+    beta, cov, fit, used = combine(role, f.fit, clean, width, um)
+    cov = lone_check(beta, cov, used, fits, width, um, p)
     d["edges_used"] = [ROLE_NAMES[r] for r in used]
     d["polarity"] = "rising" if sec.polarity[role] > 0 else "falling"
-    cov, notes = _local_effects(cov, fit, f.u, role, face[1], gsd, f.gsd, p)
+    cov, notes = local_effects(cov, fit, f.u, role, face[1], gsd, f.gsd, p)
     if hgt is not None:
         d["height"] = hgt
     inl = fit["inliers"]
@@ -184,7 +221,7 @@ def _refusal(sec: Section, p: GuidedParams) -> str | None:
 
 
 def _fit_roles(img: FineImage, band: Band, sec: Section, roles, z, gsd, gsd_foot, width, p) -> dict:
-    """The fine fit of every role's edge that could be fitted: role -> :class:`_Fit`."""
+    """The fine fit of every role's edge that could be fitted: role -> :class:`Fit`."""
     if sec.line is None:  # a bug: _refusal refuses such a side first
         raise RuntimeError("_fit_roles: the side's cross-section has no line")
     fits = {}
@@ -194,7 +231,7 @@ def _fit_roles(img: FineImage, band: Band, sec: Section, roles, z, gsd, gsd_foot
         g = gsd_foot if r == "foot" else gsd
         u, v, fit = fine_two_pass(img, band, zr, g, line, sec.polarity[r], p)
         if fit is not None:
-            fits[r] = _Fit(u, v, fit, zr, g)
+            fits[r] = Fit(u, v, fit, zr, g)
     return fits
 
 
@@ -212,165 +249,10 @@ def _disagreement(clean: dict, hgt: dict | None, z, um, gsd, width, p) -> str | 
             )
     if "top" not in clean and "foot" in clean and "outer" in clean:
         # without the top edge, the foot and the outer edge (less the width) must tell the same story
-        vf = clean["foot"].fit["beta"] @ [1.0, um]
-        vo = clean["outer"].fit["beta"] @ [1.0, um] - width[0]
-        lim = max(1.0, 4.0 * np.hypot(width[1], 2 * p.systematic_px * gsd))
-        if abs(vf - vo) > lim:
+        gap, lim = width_gap(clean, "foot", um, gsd, width, p)
+        if abs(gap) > lim:
             return (
                 f"its inner top edge has no clean contrast, and its inner foot and outer edge disagree "
-                f"by {vf - vo:+.1f} mm: not measured on either"
+                f"by {gap:+.1f} mm: not measured on either"
             )
     return None
-
-
-def _lone_check(beta, cov, used: list, fits: dict, width, um, p: GuidedParams) -> np.ndarray:
-    """A side carried by one edge, widened by its disagreement with the same face's other top edge
-    (for the foot, the outer one) where that edge's fit was refused only for a stretch off its line:
-    one of the two is off by about their disagreement, so its square, beyond what their
-    uncertainties explain, is added to the variance of the side's middle. A fit refused for anything
-    else says nothing; the foot and the top edge differ by the parallax of the height's own error."""
-    other = {"top": "outer", "outer": "top", "foot": "outer"}[used[0]]
-    if len(used) > 1 or other not in fits or width is None:
-        return cov
-    f = fits[other]
-    g = f.fit
-    seen = g["n"] >= max(p.min_points, p.min_fraction_seen * len(f.u)) and g["rms"] <= p.max_rms_px * f.gsd
-    if not (seen and g["off_line"] is not None and abs(g["off_line"][1]) > p.max_step_mm):
-        return cov
-    shift = width[0] if other == "outer" else 0.0  # beta is the inner top edge's line already
-    d_mid = float(np.asarray(beta) @ [1.0, um] - (np.asarray(g["beta"]) @ [1.0, um] - shift))
-    J = np.array([1.0, um])
-    var = float(J @ cov @ J) + mid_var(g, um, "wander_excess") + width[1] ** 2
-    out = np.array(cov, float)
-    out[0, 0] += max(d_mid**2 - var, 0.0)  # the intercept's variance: the middle's alone grows
-    return out
-
-
-def _combine(role: str, fit: dict, clean: dict, width, um):
-    """The side's line from the role that carries it (with the outer top edge beside the inner one
-    where both are clean): ``(beta, cov, fit, roles used)``."""
-    beta = np.array(fit["beta"], float)
-    cov = np.array(fit["cov"], float)
-    if role == "outer":
-        beta[0] -= width[0]
-        cov[0, 0] += width[1] ** 2
-    used = [role]
-    if role == "top" and "outer" in clean and width is not None:
-        # both edges of the top face seen cleanly: their mean, less half the width, cancels what shifts
-        # the two edges of one face apart or together (rounded or worn edges, a highlight, blur)
-        fo = clean["outer"].fit
-        # weights by variance (the outer edge's own, and the width's), the outer one at most OUTER_WEIGHT
-        var_t = mid_var(fit, um)
-        var_w = width[1] ** 2 / max(width[2], 1)  # the width's, as the sides that gave it average it
-        var_o = mid_var(fo, um) + var_w
-        wo = min(OUTER_WEIGHT, var_t / (var_t + var_o))
-        beta_t = beta.copy()
-        d_mid = float((beta - np.asarray(fo["beta"], float)) @ [1.0, um]) + width[0]  # top minus (outer - width)
-        beta = (1 - wo) * beta + wo * (np.asarray(fo["beta"], float) - [width[0], 0.0])
-        cov = (1 - wo) ** 2 * cov + wo**2 * np.asarray(fo["cov"], float)
-        # the width's own uncertainty (the profiles' spread over the sides that gave it)
-        cov[0, 0] += (wo * width[1] / np.sqrt(max(width[2], 1))) ** 2
-        # two edges of one face that disagree beyond their own uncertainties show an error that
-        # neither states (residue on one edge, a worn or rounded edge): the offset's variance is
-        # scaled by their disagreement's chi-square (the Birge ratio squared) at the side's middle,
-        # never reduced
-        var_d = mid_var(fit, um, "wander_excess") + mid_var(fo, um, "wander_excess") + var_w
-        # and so for their directions (the slopes' variances with the wander's share, as for the offset)
-        d_b = float(beta_t[1] - fo["beta"][1])
-        cov = widen_at(cov, um, d_mid**2 / max(var_d, 1e-12), d_b**2 / max(slope_var(fit) + slope_var(fo), 1e-18))
-        fit = {
-            **fit,
-            "straight": max(fit["straight"], fo["straight"]),
-            "wander": float(np.sqrt(0.5 * (fit["wander"] ** 2 + fo["wander"] ** 2))),
-            "wander_excess": float(np.sqrt(0.5 * (fit["wander_excess"] ** 2 + fo["wander_excess"] ** 2))),
-        }
-        used.append("outer")
-    return beta, cov, fit, used
-
-
-def _local_effects(cov, fit: dict, u, role: str, face_px, gsd, g, p: GuidedParams):
-    """The covariance with what does not average out along a side: ``(cov, notes)``.
-
-    The edge wanders about its line (clutter close to the edge, residue, shading across the face):
-    local effects correlated over ~50 mm, which the residuals' correlation inflation underrates; over
-    a side they average as independent 50 mm stretches, on the offset and on the angle (the wander
-    beyond the edge points' noise: the noise is in the fit's covariance already). The
-    estimator's bias (systematic_px) adds a tilt between the ends that does not average at all.
-    """
-    notes = []
-    cov = cov.copy()
-    inl = fit["inliers"]
-    span = max(float(np.ptp(u[inl])), 1.0)
-    n_seg = max(span / 50.0, 1.0)
-    wander = fit["wander_excess"]  # beyond the noise, which the fit's covariance holds already
-    cov[0, 0] += wander**2 / n_seg
-    cov[1, 1] += 12.0 * wander**2 / (n_seg * span**2) + (p.systematic_px * g / span) ** 2
-    if fit["off_line"] is not None:
-        fr, off = fit["off_line"]
-        cov[0, 0] += (0.5 * off) ** 2
-        notes.append(
-            f"{100 * fr:.0f}% of its edge stands {off:+.2f} mm off the line through the rest; "
-            "uncertainty raised accordingly"
-        )
-    pull = edge_on_pull_px(face_px, p) if role == "top" else 0.0
-    if pull > 0:
-        bias = pull * gsd
-        cov[0, 0] += bias**2
-        notes.append(
-            f"its inner face is seen nearly edge-on ({face_px:.1f} px wide); uncertainty raised by {2 * bias:.2f} mm"
-        )
-    return cov, notes
-
-
-def fit_stats(fit, n_u) -> dict:
-    return {
-        "n_points": fit["n"],
-        "fraction_seen": float(fit["n"] / n_u),
-        "rms_mm": fit["rms"],
-        "straightness_mm": fit["straight"],
-    }
-
-
-def edge_on_pull_px(face_px, p: GuidedParams) -> float:
-    """How far (standard uncertainty, px) the far edge of a vertical face seen nearly edge-on
-    (narrower than ``edge_on_px``) may pull an edge's estimate: up to ``edge_on_bias_px``, 0 for a
-    face seen wide or hidden."""
-    if face_px is None or face_px >= p.edge_on_px:
-        return 0.0
-    return float(p.edge_on_bias_px * (1.0 - face_px / p.edge_on_px))
-
-
-def profile_height(camera: Camera, band: Band, fit_top, fit_foot, z, bias_mm=(0.0, 0.0)) -> dict:
-    """Profile height from the parallax between the inner top edge and the inner foot.
-
-    The top edge's line was measured on the plane z (the design height); the true top edge lies on
-    the same rays, at the height h where they stand directly above the foot (a vertical face).
-    Evaluated at the side's middle; the standard uncertainty ``std_mm`` from the two lines'
-    covariances, their wander, and ``bias_mm`` (top, foot): each edge's estimator bias (mm on its own
-    plane), which does not average along the side and which the parallax, a few pixels across,
-    magnifies; ``std_fit_mm`` without the biases.
-    """
-    um = 0.5 * band.length
-    C = camera.centre_table_mm
-
-    def height(v_top, v_foot):
-        X = band.start + um * band.d + v_top * band.m
-        k = ((X - C[:2]) @ band.m) / (z - C[2])
-        return float(-C[2] - (v_foot - (C[:2] - band.start) @ band.m) / k)
-
-    def at(fit):
-        a, b = fit["beta"]
-        J = np.array([1.0, um])
-        return float(a + b * um), float(J @ fit["cov"] @ J)
-
-    vt, var_t = at(fit_top)
-    vf, var_f = at(fit_foot)
-    h = height(vt, vf)
-    e = 1e-3
-    dh_t = (height(vt + e, vf) - h) / e
-    dh_f = (height(vt, vf + e) - h) / e
-    var_fit = dh_t**2 * (var_t + (0.5 * fit_top["straight"]) ** 2) + dh_f**2 * (
-        var_f + (0.5 * fit_foot["straight"]) ** 2
-    )
-    var = var_fit + (dh_t * bias_mm[0]) ** 2 + (dh_f * bias_mm[1]) ** 2
-    return {"height_mm": h, "std_mm": float(np.sqrt(var)), "std_fit_mm": float(np.sqrt(var_fit))}
