@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 
 from formcheck.detect import guided
@@ -144,3 +146,15 @@ def test_a_side_with_one_explanation_has_no_alternative_worth_a_fit():
     sec = choose(_evidence(_band(CLEAR, rng)), 60.0, 2.0)
     assert sec.line is not None and abs(sec.line.v0) < 3.0 and sec.ambiguous is None
     assert sec.alternative is None or sec.runner_up < P.ambiguity * sec.score
+
+
+def test_edges_that_tie_leave_the_choice_to_no_prior():
+    """A profile at 0 and a profile-like structure of the same look 76 mm beyond: both explain their
+    edges fully (scores alike), so only the placement prior would pick the near one. A prior may
+    confirm, never decide: the side is ambiguous, whichever order the proposals came in."""
+    rng = np.random.default_rng(7)
+    twin = [(-1e9, 2.0), (0.0, 5.5), (60.0, 2.0), (76.0, 5.5), (136.0, 2.0)]
+    ev = _evidence(_band(twin, rng))
+    for props in (ev.proposals, ev.proposals[::-1]):
+        sec = choose(replace(ev, proposals=props), 60.0, 2.0)
+        assert sec.ambiguous is not None and sec.alternative is not None, sec

@@ -157,15 +157,18 @@ def choose(ev: SideEvidence, width: float | None, tol: float, adjust: np.ndarray
         return Section(None, {}, {}, reason=ev.reason)
     scored = [(p,) + p.score(width, tol) for p in ev.proposals]
     # what the edges alone say, without the priors (placement near the design, a plausible size)
-    raw = max(scored, key=lambda t: t[1] - t[0].prior)[0]
+    edges_only = {id(t[0]): t[1] - t[0].prior for t in scored}
     if adjust is not None:
         scored = [(t[0], t[1] + float(a)) + t[2:] for t, a in zip(scored, adjust)]
     scored.sort(key=lambda t: -t[1])
     p, score, w_used, outer = scored[0]
     apart = max(10.0, 1.8 * step_windows_mm(ev.samples.dv)[1])
-    # a prior may only confirm what the edges say: where it would decide between two different edges,
-    # the side is ambiguous (a prior that picks an edge can turn a gross error into a false pass)
-    prior_decided = abs(raw.line.v0 - p.line.v0) > apart
+    # a prior may only confirm what the edges say: where the edges alone like a different edge at least
+    # as well, the priors would decide, and the side is ambiguous (a prior that picks an edge can turn
+    # a gross error into a false pass); a tie counts (edges seen all along score alike)
+    far = [t[0] for t in scored if abs(t[0].line.v0 - p.line.v0) > apart]
+    raw = max(far, key=lambda q: edges_only[id(q)], default=p)
+    prior_decided = raw is not p and edges_only[id(raw)] >= edges_only[id(p)]
     runner, runner_v0, alt = 0.0, None, None
     for q in scored[1:]:
         # another explanation: a different edge, beyond the reach of the step windows (1.5 dv + 6 mm
