@@ -163,12 +163,21 @@ def choose(ev: SideEvidence, width: float | None, tol: float, adjust: np.ndarray
     scored.sort(key=lambda t: -t[1])
     p, score, w_used, outer = scored[0]
     apart = max(10.0, 1.8 * step_windows_mm(ev.samples.dv)[1])
-    # a prior may only confirm what the edges say: where the edges alone like a different edge at least
-    # as well, the priors would decide, and the side is ambiguous (a prior that picks an edge can turn
-    # a gross error into a false pass); a tie counts (edges seen all along score alike)
-    far = [t[0] for t in scored if abs(t[0].line.v0 - p.line.v0) > apart]
-    raw = max(far, key=lambda q: edges_only[id(q)], default=p)
-    prior_decided = raw is not p and edges_only[id(raw)] >= edges_only[id(p)]
+    # a prior may only confirm what the edges say: where the edges alone like a different edge better,
+    # the priors would decide, and the side is ambiguous (a prior that picks an edge can turn a gross
+    # error into a false pass). A tie counts between two structures (edges seen all along score
+    # alike), not between two roles of one line (inner edge, or outer edge a width beyond a top edge
+    # without contrast), which the ranking keeps as before
+    reach = step_windows_mm(ev.samples.dv)[1]
+    far = [t for t in scored if abs(t[0].line.v0 - p.line.v0) > apart]
+    best = max(far, key=lambda t: edges_only[id(t[0])], default=None)
+    prior_decided = False
+    if best is not None:
+        e_q, e_p = edges_only[id(best[0])], edges_only[id(p)]
+        w = best[2] if best[2] is not None else w_used
+        swap = w is not None and abs(abs(best[0].line.v0 - p.line.v0) - w) <= reach
+        prior_decided = e_q > e_p or (e_q >= e_p - 1e-6 and not swap)  # a tie: to a millionth
+    raw = best[0] if prior_decided and best is not None else p
     runner, runner_v0, alt = 0.0, None, None
     for q in scored[1:]:
         # another explanation: a different edge, beyond the reach of the step windows (1.5 dv + 6 mm
