@@ -7,9 +7,9 @@ from dataclasses import replace
 import numpy as np
 
 from formcheck.detect import guided
-from formcheck.detect.bands import SideSamples
+from formcheck.detect.bands import Line, SideSamples
 from formcheck.detect.coarse import gather, step_windows_mm
-from formcheck.detect.crosssection import choose, width_candidates
+from formcheck.detect.crosssection import Section, choose, width_candidates
 from formcheck.detect.params import GuidedParams
 
 P = GuidedParams()
@@ -158,3 +158,20 @@ def test_edges_that_tie_leave_the_choice_to_no_prior():
     for props in (ev.proposals, ev.proposals[::-1]):
         sec = choose(replace(ev, proposals=props), 60.0, 2.0)
         assert sec.ambiguous is not None and sec.alternative is not None, sec
+
+
+def test_a_width_seen_only_where_it_is_the_inner_face_is_not_confirmed():
+    """Where the inner face's parallax is about the profile width, the face and the top edge pass for
+    a profile top and its outer edge: such sides cannot confirm that width; a side whose face is
+    hidden, or of another apparent width, can."""
+    from types import SimpleNamespace
+
+    both = Section(Line(0.0, 0.0, 1000.0), {"top": 0.5, "outer": -0.5}, {"top": 1, "outer": -1}, width_mm=66.0)
+    top_only = Section(Line(0.0, 0.0, 1000.0), {"top": 0.5}, {"top": 1}, width_mm=66.0)
+    face = [SimpleNamespace(face_w=f) for f in (66.7, 33.3, 66.7, 33.3)]
+    told = guided._told_from_the_face
+    assert not told(face, [both, top_only, both, top_only], 66.0, 8.25, P)  # seen only on the 66.7 mm faces
+    assert told(face, [both, both, both, top_only], 66.0, 8.25, P)  # and on a 33 mm face
+    assert told(face, [both, top_only, both, top_only], 40.0, 8.25, P)  # a width that is no face's
+    hidden = [SimpleNamespace(face_w=0.0)] * 4
+    assert told(hidden, [both, top_only, both, top_only], 66.0, 8.25, P)

@@ -241,8 +241,9 @@ def _learn_width(img: FineImage, evidence: list, bands: list, pairs: list, z, gs
     wins, else the first. Confirmed: both top edges of at least two sides found, straight, along
     the side (:func:`_fine_width`); the sides agreeing on the width to ``CONFIRM_WIDTH_STD_MM`` (one
     rolled profile stock; two sides that "agree" on a width millimetres apart measured two
-    different things); and that width within the step windows' reach of the candidate (a fine fit
-    that found its edge farther away found another one)."""
+    different things); that width within the step windows' reach of the candidate (a fine fit
+    that found its edge farther away found another one); and one of the sides that show both top
+    edges one where the width cannot be the inner face's image (:func:`_told_from_the_face`)."""
     cands = width_candidates(evidence)
     if not cands:
         return None, None
@@ -254,9 +255,32 @@ def _learn_width(img: FineImage, evidence: list, bands: list, pairs: list, z, gs
         if len(cands) == 1:
             break
         fine = _fine_width(img, bands, secs, z, gsd, p)
-        if fine is not None and fine[1] <= CONFIRM_WIDTH_STD_MM and abs(fine[0] - w) <= reach:
+        if (
+            fine is not None
+            and fine[1] <= CONFIRM_WIDTH_STD_MM
+            and abs(fine[0] - w) <= reach
+            and _told_from_the_face(evidence, secs, w, reach, p)
+        ):
             return w, secs
     return first
+
+
+def _told_from_the_face(evidence: list, secs: list, w: float, reach: float, p) -> bool:
+    """Whether a width is confirmed by a side on which it cannot be the inner face's image.
+
+    In the band of the top plane the inner face appears between its foot's image (the parallax
+    before the top edge) and the top edge: where the parallax is about the profile width, the face
+    and the top edge pass for a profile's top and its outer edge, one parallax short of the panel.
+    A width seen only on such sides may be that; a side whose face is hidden, or of another
+    apparent width, tells the two apart."""
+    return any(
+        sec.line is not None
+        and sec.ambiguous is None
+        and sec.seen("top", 2 * p.min_contrast)
+        and sec.seen("outer", 2 * p.min_contrast)
+        and (ev.face_w == 0.0 or abs(ev.face_w - w) > reach)
+        for ev, sec in zip(evidence, secs)
+    )
 
 
 def _choose_all(evidence: dict, pairs: dict, width: float | None, tol: float, kw: dict) -> dict:
