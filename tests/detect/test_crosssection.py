@@ -6,10 +6,10 @@ from dataclasses import replace
 
 import numpy as np
 
-from formcheck.detect import guided
+from formcheck.detect import width
 from formcheck.detect.bands import Line, SideSamples
 from formcheck.detect.coarse import gather, step_windows_mm
-from formcheck.detect.crosssection import Section, choose, width_candidates
+from formcheck.detect.crosssection import Section, choose, choose_all, width_candidates
 from formcheck.detect.params import GuidedParams
 
 P = GuidedParams()
@@ -48,7 +48,7 @@ WIDE_MM = 8.0  # the fine stage's wide window (the coarse width's error it can f
 
 
 def _fine_width_on_known_edges(spread=0.0):
-    """A stand-in for the fine width (:func:`formcheck.detect.guided._fine_width`), which needs an
+    """A stand-in for the fine width (:func:`formcheck.detect.width.fine_width`), which needs an
     image, on bands whose edges are known: on each side whose section sees both top edges, the fine
     fits find the true edges nearest its inner and outer top edge within the wide window, and the
     side's width is their distance (``spread`` mm added to side 1's); ``(mean, std, sides)`` of at
@@ -86,15 +86,15 @@ def test_the_width_is_the_first_candidate_the_fine_fits_confirm(monkeypatch):
     cands = width_candidates(evs)
     assert cands[0] < 40.0 and any(50.0 <= c <= 65.0 for c in cands), cands
     fine = _fine_width_on_known_edges()
-    monkeypatch.setattr(guided, "_fine_width", fine)
-    w, secs = guided._learn_width(None, evs, [None] * 4, [(0, 2), (1, 3)], -200.0, 1.0, 3.0, KW, P)
+    monkeypatch.setattr(width, "fine_width", fine)
+    w, secs = width.learn_width(None, evs, [None] * 4, [(0, 2), (1, 3)], -200.0, 1.0, 3.0, KW, P)
     assert w is not None and 50.0 <= w <= 65.0, w
     got = fine(None, None, secs, None, None, None)
     assert got is not None and abs(got[0] - 60.0) < 0.5, got
-    secs = guided._choose_all({"outline": evs}, {"outline": [(0, 2), (1, 3)]}, got[0], 2.0, KW)["outline"]
+    secs = choose_all({"outline": evs}, {"outline": [(0, 2), (1, 3)]}, got[0], 2.0, KW)["outline"]
     assert all(s.line is not None and s.ambiguous is None and abs(s.line.v0) < 3.0 for s in secs)
     # the narrow width is what the old rule (the ranking's best) kept: the glossy sides on the gap
-    narrow = guided._choose_all({"outline": evs}, {"outline": [(0, 2), (1, 3)]}, cands[0], 3.0, KW)["outline"]
+    narrow = choose_all({"outline": evs}, {"outline": [(0, 2), (1, 3)]}, cands[0], 3.0, KW)["outline"]
     assert abs(narrow[0].line.v0 - 60.0) < 3.0 and abs(narrow[2].line.v0 - 60.0) < 3.0
 
 
@@ -103,8 +103,8 @@ def test_a_width_the_sides_disagree_on_is_not_confirmed(monkeypatch):
     not confirmed, and the lines' own best is kept (whose glossy sides stay undecided, never moved
     to another edge by a width nothing confirmed)."""
     evs = _sides()
-    monkeypatch.setattr(guided, "_fine_width", _fine_width_on_known_edges(spread=4.0))
-    w, _ = guided._learn_width(None, evs, [None] * 4, [(0, 2), (1, 3)], -200.0, 1.0, 3.0, KW, P)
+    monkeypatch.setattr(width, "fine_width", _fine_width_on_known_edges(spread=4.0))
+    w, _ = width.learn_width(None, evs, [None] * 4, [(0, 2), (1, 3)], -200.0, 1.0, 3.0, KW, P)
     assert w == width_candidates(evs)[0]
 
 
@@ -169,7 +169,7 @@ def test_a_width_seen_only_where_it_is_the_inner_face_is_not_confirmed():
     both = Section(Line(0.0, 0.0, 1000.0), {"top": 0.5, "outer": -0.5}, {"top": 1, "outer": -1}, width_mm=66.0)
     top_only = Section(Line(0.0, 0.0, 1000.0), {"top": 0.5}, {"top": 1}, width_mm=66.0)
     face = [SimpleNamespace(face_w=f) for f in (66.7, 33.3, 66.7, 33.3)]
-    told = guided._told_from_the_face
+    told = width._told_from_the_face
     assert not told(face, [both, top_only, both, top_only], 66.0, 8.25, P)  # seen only on the 66.7 mm faces
     assert told(face, [both, both, both, top_only], 66.0, 8.25, P)  # and on a 33 mm face
     assert told(face, [both, top_only, both, top_only], 40.0, 8.25, P)  # a width that is no face's

@@ -35,9 +35,9 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from .bands import Line
-from .coarse import SideEvidence, step_windows_mm
+from .coarse import SideEvidence, step_windows_mm, with_outer_proposals
 
-__all__ = ["ROLE_NAMES", "Section", "width_candidates", "size_adjustments", "choose"]
+__all__ = ["ROLE_NAMES", "Section", "width_candidates", "size_adjustments", "choose", "choose_all"]
 
 
 #: Report names of the edges that can carry a side.
@@ -215,3 +215,18 @@ def _section(t: tuple, runner: float, runner_v0: float | None, alt: tuple | None
     return Section(
         t[0].line, contrast, pol, score=t[1], runner_up=runner, width_mm=t[2], runner_up_v0=runner_v0, alternative=other
     )
+
+
+def choose_all(evidence: dict, pairs: dict, width: float | None, tol: float, kw: dict) -> dict:
+    """Each contour's sections: the outline's with the profile width (and the proposals that take a
+    line for the outer top edge), sides that face each other (``pairs``) chosen together."""
+    sections = {}
+    for cid, evs in evidence.items():
+        w = width  # the box-outs are of the same profile stock as the outline (docs/detector.md)
+        if w is not None:
+            evs = [with_outer_proposals(ev, w, **kw) for ev in evs]
+        adj: list = [None] * len(evs)
+        for i, j in pairs[cid]:
+            adj[i], adj[j] = size_adjustments(evs[i], evs[j], w, tol)
+        sections[cid] = [choose(ev, w, tol, a) for ev, a in zip(evs, adj)]
+    return sections

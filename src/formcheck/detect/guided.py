@@ -44,14 +44,14 @@ from ..camera import Camera
 from ..design import Contour, Design, edge_height_mm
 from ..geometry import opposite_sides
 from ..imaging.transfer import resolve
-from .bands import Band, contour_bands, face_geometry, sample_side
-from .coarse import gather, step_windows_mm, with_outer_proposals
-from .crosssection import Section, choose, size_adjustments, width_candidates
-from .linefit import mid_var
+from . import width as _width
+from .bands import contour_bands, face_geometry, sample_side
+from .coarse import gather
+from .crosssection import choose_all
 from .params import GuidedParams, parse_params
 from .result import ContourMeasurement, Detection, SideStats
 from .side import measure_side
-from .subpixel import FineImage, fine_halfwidth_mm, fine_two_pass, fit_problem
+from .subpixel import FineImage, fine_halfwidth_mm
 
 __all__ = ["detect", "GuidedParams", "MAX_GSD_MM"]
 
@@ -59,11 +59,6 @@ __all__ = ["detect", "GuidedParams", "MAX_GSD_MM"]
 #: Coarsest ground sampling the guided detector measures at, mm per pixel: beyond it a profile's top
 #: face is a couple of pixels wide and its edges cannot be told apart.
 MAX_GSD_MM = 10.0
-
-#: A learned profile width is confirmed when the sides' fine widths agree to this (mm, one profile's
-#: standard deviation): the profiles of one stock are rolled to a few tenths, and the fine fits are
-#: good to a few tenths too.
-CONFIRM_WIDTH_STD_MM = 1.0
 
 
 def detect(gray: np.ndarray, camera: Camera, design: Design, **params) -> Detection:
@@ -205,24 +200,24 @@ def _coarse_stage(img: FineImage, design: Design, gsd: float, p: GuidedParams, d
     pairs = {c.id: opposite_sides(c.corners_mm) for c in design.contours}
     learned = None
     if width is None:
-        width, learned = _learn_width(
+        width, learned = _width.learn_width(
             img, evidence["outline"], bands_of["outline"], pairs["outline"], z_of["outline"], gsd, tol, kw, p
         )
         width_src = None if width is None else "learned from the sides where both top edges are seen"
     rest = {cid: ev for cid, ev in evidence.items() if learned is None or cid != "outline"}
     sections = {"outline": learned} if learned is not None else {}
-    sections.update(_choose_all(rest, pairs, width, tol, kw))
+    sections.update(choose_all(rest, pairs, width, tol, kw))
     diag["profile_width_mm"] = width
     diag["profile_width_source"] = width_src
     if all(sec.line is None for sec in sections["outline"]):
         return (
             f"panel not found: no formwork edge along any side within ±{p.coarse_search_mm:g} mm of the design position"
         )
-    fine_width = _fine_width(img, bands_of["outline"], sections["outline"], z_of["outline"], gsd, p)
+    fine_width = _width.fine_width(img, bands_of["outline"], sections["outline"], z_of["outline"], gsd, p)
     if fine_width is not None and (width is None or abs(fine_width[0] - width) > 1.5):
         # the coarse width was a few millimetres off: choose again with the measured one
         width, tol = fine_width[0], 2.0
-        sections = _choose_all(evidence, pairs, width, tol, kw)
+        sections = choose_all(evidence, pairs, width, tol, kw)
         diag["profile_width_mm"] = width
     diag["profile_width_fine"] = (
         None if fine_width is None else {"width_mm": fine_width[0], "std_mm": fine_width[1], "sides": fine_width[2]}
@@ -230,72 +225,6 @@ def _coarse_stage(img: FineImage, design: Design, gsd: float, p: GuidedParams, d
     if fine_width is None and width_design:
         fine_width = (float(width_design), 0.2, 1)  # as designed: a rolled profile's width to a few tenths
     return _Coarse(img, bands_of, faces, z_of, sections, fine_width)
-
-
-def _learn_width(img: FineImage, evidence: list, bands: list, pairs: list, z, gsd, tol: float, kw: dict, p):
-    """The profile width and the outline's sections chosen with it: ``(width, sections)``, or
-    ``(None, None)`` when no two sides show an outer top edge.
-
-    The widths of :func:`width_candidates` are tried best first, each with every proposal (also the
-    outer top edges whose inner top edge has no contrast); the first that the fine fits confirm
-    wins, else the first. Confirmed: both top edges of at least two sides found, straight, along
-    the side (:func:`_fine_width`); the sides agreeing on the width to ``CONFIRM_WIDTH_STD_MM`` (one
-    rolled profile stock; two sides that "agree" on a width millimetres apart measured two
-    different things); that width within the step windows' reach of the candidate (a fine fit
-    that found its edge farther away found another one); and one of the sides that show both top
-    edges one where the width cannot be the inner face's image (:func:`_told_from_the_face`)."""
-    cands = width_candidates(evidence)
-    if not cands:
-        return None, None
-    reach = step_windows_mm(evidence[0].samples.dv)[1]  # how far off the edge a coarse width can stand
-    first = None
-    for w in cands:
-        secs = _choose_all({"outline": evidence}, {"outline": pairs}, w, tol, kw)["outline"]
-        first = first or (w, secs)
-        if len(cands) == 1:
-            break
-        fine = _fine_width(img, bands, secs, z, gsd, p)
-        if (
-            fine is not None
-            and fine[1] <= CONFIRM_WIDTH_STD_MM
-            and abs(fine[0] - w) <= reach
-            and _told_from_the_face(evidence, secs, w, reach, p)
-        ):
-            return w, secs
-    return first
-
-
-def _told_from_the_face(evidence: list, secs: list, w: float, reach: float, p) -> bool:
-    """Whether a width is confirmed by a side on which it cannot be the inner face's image.
-
-    In the band of the top plane the inner face appears between its foot's image (the parallax
-    before the top edge) and the top edge: where the parallax is about the profile width, the face
-    and the top edge pass for a profile's top and its outer edge, one parallax short of the panel.
-    A width seen only on such sides may be that; a side whose face is hidden, or of another
-    apparent width, tells the two apart."""
-    return any(
-        sec.line is not None
-        and sec.ambiguous is None
-        and sec.seen("top", 2 * p.min_contrast)
-        and sec.seen("outer", 2 * p.min_contrast)
-        and (ev.face_w == 0.0 or abs(ev.face_w - w) > reach)
-        for ev, sec in zip(evidence, secs)
-    )
-
-
-def _choose_all(evidence: dict, pairs: dict, width: float | None, tol: float, kw: dict) -> dict:
-    """Each contour's sections: the outline's with the profile width (and the proposals that take a
-    line for the outer top edge), sides that face each other (``pairs``) chosen together."""
-    sections = {}
-    for cid, evs in evidence.items():
-        w = width  # the box-outs are of the same profile stock as the outline (docs/detector.md)
-        if w is not None:
-            evs = [with_outer_proposals(ev, w, **kw) for ev in evs]
-        adj: list = [None] * len(evs)
-        for i, j in pairs[cid]:
-            adj[i], adj[j] = size_adjustments(evs[i], evs[j], w, tol)
-        sections[cid] = [choose(ev, w, tol, a) for ev, a in zip(evs, adj)]
-    return sections
 
 
 def _measure_contour(img, c: Contour, bands, sections, faces, z, gsd, gsd_foot, width, p, diag):
@@ -367,55 +296,6 @@ def _measure_contour(img, c: Contour, bands, sections, faces, z, gsd, gsd_foot, 
         edge_points_px=tuple(pts_px),
         warnings=tuple(warnings),
     )
-
-
-def _fine_width(img, bands, sections, z, gsd, p):
-    """The profile width measured finely on the sides where both top edges are clear: (weighted
-    mean mm, standard deviation of one profile's width mm, number of sides), or None.
-
-    Each side's width is weighed by its variance (both edges' fits and wander); with three sides or
-    more, one that disagrees with the others' median by more than three of its own sigmas (or of
-    their spread) is left out. It carries a side whose inner top edge has no contrast from its
-    outer top edge, and steadies the sides where both are seen."""
-    clear = [
-        (band, sec)
-        for band, sec in zip(bands, sections)
-        if sec.line is not None
-        and sec.ambiguous is None
-        and sec.width_mm is not None
-        and sec.seen("top", 2 * p.min_contrast)
-        and sec.seen("outer", 2 * p.min_contrast)
-    ]
-    got = [g for g in (_side_width(img, band, sec, z, gsd, p) for band, sec in clear) if g is not None]
-    ws = [g[0] for g in got]
-    vs = [g[1] for g in got]
-    if len(ws) < 2:  # one side's width could be another edge's: it carries no other side
-        return None
-    w, var = np.array(ws), np.array(vs)
-    if len(w) >= 3:
-        med = float(np.median(w))
-        mad = 1.4826 * float(np.median(np.abs(w - med)))
-        keep = np.abs(w - med) <= 3.0 * np.maximum(np.sqrt(var), mad)
-        w, var = w[keep], var[keep]
-    wt = 1.0 / np.maximum(var, 1e-12)
-    mean = float(np.sum(wt * w) / np.sum(wt))
-    formal = float(np.sqrt(1.0 / np.sum(wt)))
-    spread = float(np.sqrt(np.sum(wt * (w - mean) ** 2) / np.sum(wt))) if len(w) >= 2 else 0.0
-    return mean, max(spread * np.sqrt(len(w)), formal * np.sqrt(len(w)), 0.2), len(w)
-
-
-def _side_width(img, band: Band, sec: Section, z, gsd, p):
-    """One side's profile width from fine fits of both top edges at its middle: (mm, variance), or None."""
-    got = []
-    um = 0.5 * band.length
-    if sec.line is None or sec.width_mm is None:
-        return None
-    for line, s in ((sec.line, sec.polarity["top"]), (sec.line.shifted(sec.width_mm), sec.polarity["outer"])):
-        u, v, fit = fine_two_pass(img, band, z, gsd, line, s, p, wide=True)
-        if fit is None or fit_problem((u, v, fit, z, gsd), p) is not None:
-            return None
-        got.append((float(fit["beta"] @ [1.0, um]), mid_var(fit, um)))
-    return got[1][0] - got[0][0], got[0][1] + got[1][1]
 
 
 def _ref(contour: Contour):
