@@ -175,3 +175,20 @@ def test_a_width_seen_only_where_it_is_the_inner_face_is_not_confirmed():
     assert told(face, [both, top_only, both, top_only], 40.0, 8.25, P)  # a width that is no face's
     hidden = [SimpleNamespace(face_w=0.0)] * 4
     assert told(hidden, [both, top_only, both, top_only], 66.0, 8.25, P)
+
+
+def test_one_line_alone_is_not_taken_for_either_top_edge():
+    """A profile may have been set 60 mm inward, its outer top edge on the design line, its top as
+    bright as the concrete before it. The image shows one line, at the design position: the inner
+    top edge of a profile in place, or the outer one of the displaced profile. Nothing in the band
+    tells, so only the placement prior would: the side is ambiguous, never a false pass."""
+    rng = np.random.default_rng(8)
+    ev = _evidence(_band([(-1e9, 4.0), (0.0, 1.5)], rng))
+    secs = choose_all({"outline": [ev], "W1": [ev]}, {"outline": [], "W1": []}, 60.0, 2.0, KW)
+    sec = secs["outline"][0]  # with the line as the outer edge too
+    assert sec.line is not None and sec.ambiguous is not None, sec.line
+    alt = sec.alternative
+    assert alt is not None and alt.line is not None and abs(abs(alt.line.v0 - sec.line.v0) - 60.0) < 8.0
+    # a box-out's one edge is the concrete's boundary: its far edge lies inside the box-out
+    box = secs["W1"][0]
+    assert box.ambiguous is None and box.line is not None and abs(box.line.v0) < 3.0

@@ -150,34 +150,43 @@ def size_adjustments(
     return J.max(axis=1) - sa - sb.max(), J.max(axis=0) - sb - sa.max()
 
 
-def choose(ev: SideEvidence, width: float | None, tol: float, adjust: np.ndarray | None = None) -> Section:
+def choose(
+    ev: SideEvidence, width: float | None, tol: float, adjust: np.ndarray | None = None, *, roles_tie: bool = False
+) -> Section:
     """The proposal that explains most edges (with ``adjust`` added to each proposal's score), with
-    the runner-up's score."""
+    the runner-up's score. ``roles_tie``: a tie with the same line in another role (inner top edge,
+    or outer one a width away) makes the side ambiguous too (the outline's profiles: one set a width
+    off puts its outer edge where the inner one belongs)."""
     if ev.reason is not None:
         return Section(None, {}, {}, reason=ev.reason)
     scored = [(p,) + p.score(width, tol) for p in ev.proposals]
     # what the edges alone say, without the priors (placement near the design, a plausible size)
     edges_only = {id(t[0]): t[1] - t[0].prior for t in scored}
+    # the edges' own best; of equals the first, in the proposals' order: a line in its own role (the
+    # inner top edge or foot it was found as) before the outer edge's role a width away
+    raw = max(scored, key=lambda t: edges_only[id(t[0])])[0]
     if adjust is not None:
         scored = [(t[0], t[1] + float(a)) + t[2:] for t, a in zip(scored, adjust)]
     scored.sort(key=lambda t: -t[1])
     p, score, w_used, outer = scored[0]
     apart = max(10.0, 1.8 * step_windows_mm(ev.samples.dv)[1])
-    # a prior may only confirm what the edges say: where the edges alone like a different edge better,
-    # the priors would decide, and the side is ambiguous (a prior that picks an edge can turn a gross
-    # error into a false pass). A tie counts between two structures (edges seen all along score
-    # alike), not between two roles of one line (inner edge, or outer edge a width beyond a top edge
-    # without contrast), which the ranking keeps as before
     reach = step_windows_mm(ev.samples.dv)[1]
-    far = [t for t in scored if abs(t[0].line.v0 - p.line.v0) > apart]
-    best = max(far, key=lambda t: edges_only[id(t[0])], default=None)
-    prior_decided = False
-    if best is not None:
-        e_q, e_p = edges_only[id(best[0])], edges_only[id(p)]
-        w = best[2] if best[2] is not None else w_used
-        swap = w is not None and abs(abs(best[0].line.v0 - p.line.v0) - w) <= reach
-        prior_decided = e_q > e_p or (e_q >= e_p - 1e-6 and not swap)  # a tie: to a millionth
-    raw = best[0] if prior_decided and best is not None else p
+    # a prior may only confirm what the edges say: where the edges alone prefer a different edge, the
+    # priors would decide, and the side is ambiguous (a prior that picks an edge can turn a gross error
+    # into a false pass, for instance a profile set a width off, its outer edge on the design line).
+    # A tie with another structure counts too (edges seen all along a side score alike), to a
+    # millionth; one with the same line in another role only with ``roles_tie``, else it is the
+    # ranking's, as above (a box-out's one edge: the concrete's boundary is its near one)
+    prior_decided = abs(raw.line.v0 - p.line.v0) > apart
+    if not prior_decided:
+        e_p = edges_only[id(p)]
+        for q, _, w_q, _ in scored:
+            w = w_q if w_q is not None else w_used
+            d = abs(q.line.v0 - p.line.v0)
+            swap = w is not None and abs(d - w) <= reach
+            if d > apart and edges_only[id(q)] >= e_p - 1e-6 and (roles_tie or not swap):
+                raw, prior_decided = q, True
+                break
     runner, runner_v0, alt = 0.0, None, None
     for q in scored[1:]:
         # another explanation: a different edge, beyond the reach of the step windows (1.5 dv + 6 mm
@@ -228,5 +237,7 @@ def choose_all(evidence: dict, pairs: dict, width: float | None, tol: float, kw:
         adj: list = [None] * len(evs)
         for i, j in pairs[cid]:
             adj[i], adj[j] = size_adjustments(evs[i], evs[j], w, tol)
-        sections[cid] = [choose(ev, w, tol, a) for ev, a in zip(evs, adj)]
+        # the outline's profiles stand on the table, where one can be set a width off; a box-out's far
+        # edge lies inside it, and its one seen edge is the concrete's boundary
+        sections[cid] = [choose(ev, w, tol, a, roles_tie=cid == "outline") for ev, a in zip(evs, adj)]
     return sections
