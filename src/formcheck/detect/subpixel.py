@@ -51,6 +51,7 @@ def edge_points(
     s: int,
     p: GuidedParams,
     halfwidth_mm: float | None = None,
+    crops: list | None = None,
 ):
     """Sub-pixel edge points along one side: u (mm), v (mm) and the mask of columns that have one.
 
@@ -80,7 +81,7 @@ def edge_points(
     pix = pe[0].astype(np.float32)[:, None, :] * (1 - w) + pe[1].astype(np.float32)[:, None, :] * w  # (n_u, n_v, 2)
     nrm = pe[1] - pe[0]
     nrm /= np.linalg.norm(nrm, axis=1, keepdims=True)
-    gx, gy, ok_px = sample_gradient(gray, tr, pix[..., 0], pix[..., 1])
+    gx, gy, ok_px = sample_gradient(gray, tr, pix[..., 0], pix[..., 1], crops=crops)
     g = s * (gx * nrm[:, None, 0] + gy * nrm[:, None, 1])  # grey levels per px, toward the formwork
     good_col = np.all(ok_px, axis=1)
     g = np.nan_to_num(g)
@@ -108,9 +109,14 @@ def edge_points(
     return u, vc + t_edge, ok
 
 
-def sample_gradient(gray, tr: Transfer, px_x, px_y, sigma_px: float = 0.7):
+def sample_gradient(gray, tr: Transfer, px_x, px_y, sigma_px: float = 0.7, crops: list | None = None):
     """Gradient (per pixel) of the Gaussian-smoothed image in linear light, sampled (bicubic) at
-    float positions: the crop is linearised with the camera's transfer curve first."""
+    float positions: the crop is linearised with the camera's transfer curve first.
+
+    ``crops``: gradient crops made so far for the same edge (its passes look at nearly the same
+    pixels); one that holds the needed pixels is sampled instead of a new one, with the same values
+    (the pad covers the blur, the difference and the cubic's reach, so a larger crop changes no
+    sample). A new crop is made a few pixels wider and added to it."""
     H, W = gray.shape
     pad = int(np.ceil(3 * sigma_px)) + 3
     x0 = int(max(0, np.floor(px_x.min()) - pad))
@@ -121,12 +127,20 @@ def sample_gradient(gray, tr: Transfer, px_x, px_y, sigma_px: float = 0.7):
     if x1 - x0 < 3 or y1 - y0 < 3:
         z = np.zeros(px_x.shape, np.float32)
         return z, z, np.zeros(px_x.shape, bool)
-    crop = linearize(gray[y0:y1, x0:x1], tr)
-    sm = cv2.GaussianBlur(crop, (0, 0), sigma_px)
-    gx = cv2.Sobel(sm, cv2.CV_32F, 1, 0, ksize=1, scale=0.5)  # central difference
-    gy = cv2.Sobel(sm, cv2.CV_32F, 0, 1, ksize=1, scale=0.5)
-    mx = (px_x - x0).astype(np.float32)
-    my = (px_y - y0).astype(np.float32)
+    hit = next((c for c in crops or () if c[0] <= x0 and c[1] <= y0 and x1 <= c[2] and y1 <= c[3]), None)
+    if hit is None:
+        if crops is not None:  # room for the next pass, whose window moves by a pixel or two
+            x0, y0, x1, y1 = max(0, x0 - 4), max(0, y0 - 4), min(W, x1 + 4), min(H, y1 + 4)
+        crop = linearize(gray[y0:y1, x0:x1], tr)
+        sm = cv2.GaussianBlur(crop, (0, 0), sigma_px)
+        gx = cv2.Sobel(sm, cv2.CV_32F, 1, 0, ksize=1, scale=0.5)  # central difference
+        gy = cv2.Sobel(sm, cv2.CV_32F, 0, 1, ksize=1, scale=0.5)
+        hit = (x0, y0, x1, y1, gx, gy)
+        if crops is not None:
+            crops.append(hit)
+    cx, cy, _, _, gx, gy = hit
+    mx = (px_x - cx).astype(np.float32)
+    my = (px_y - cy).astype(np.float32)
     # cubic: bilinear interpolation would put every peak on a pixel node (pixel locking)
     sx = cv2.remap(gx, mx, my, cv2.INTER_CUBIC, borderMode=cv2.BORDER_REPLICATE)
     sy = cv2.remap(gy, mx, my, cv2.INTER_CUBIC, borderMode=cv2.BORDER_REPLICATE)
@@ -163,18 +177,19 @@ def fine_two_pass(img: FineImage, band, z, gsd, line: Line, s: int, p: GuidedPar
 def _fine_fit(img: FineImage, band, z, gsd, line: Line, s: int, p: GuidedParams, h: float, h1: float):
     """The passes of :func:`fine_two_pass`: (u, v, fit or None)."""
     gray, tr, camera = img.gray, img.tr, img.camera
-    u, v, ok = edge_points(gray, tr, camera, band, z, gsd, line, s, p)
+    crops: list = []  # the passes share their gradient crops
+    u, v, ok = edge_points(gray, tr, camera, band, z, gsd, line, s, p, crops=crops)
     fit = robust_line(u, v, ok, gsd)
     if fit is None or fit_problem((u, v, fit, z, gsd), p) is not None:
         # the coarse line's angle may be a little off: follow the edge in a wider window first
-        u, v, ok = edge_points(gray, tr, camera, band, z, gsd, line, s, p, halfwidth_mm=h1)
+        u, v, ok = edge_points(gray, tr, camera, band, z, gsd, line, s, p, halfwidth_mm=h1, crops=crops)
         fit = robust_line(u, v, ok, gsd)
     if fit is not None and fit["n"] >= p.min_points:
         # measure again in a window centred on the fitted edge: the samples then lie symmetric about
         # the edge, and the peak interpolation's phase error (0.01-0.02 px) cancels
         a, b = fit["beta"]
         line = Line(float(a + b * line.u_c), float(b), line.u_c)
-        u, v, ok = edge_points(gray, tr, camera, band, z, gsd, line, s, p)
+        u, v, ok = edge_points(gray, tr, camera, band, z, gsd, line, s, p, crops=crops)
         fit = robust_line(u, v, ok, gsd)
     return u, v, fit
 
