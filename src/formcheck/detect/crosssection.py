@@ -169,8 +169,8 @@ def choose(
         scored = [(t[0], t[1] + float(a)) + t[2:] for t, a in zip(scored, adjust)]
     scored.sort(key=lambda t: -t[1])
     p, score, w_used, outer = scored[0]
-    apart = max(10.0, 1.8 * step_windows_mm(ev.samples.dv)[1])
     reach = step_windows_mm(ev.samples.dv)[1]
+    apart = max(10.0, 1.8 * reach)
     # a prior may only confirm what the edges say: where the edges alone prefer a different edge, the
     # priors would decide, and the side is ambiguous (a prior that picks an edge can turn a gross error
     # into a false pass, for instance a profile set a width off, its outer edge on the design line).

@@ -69,14 +69,16 @@ def measure_side(
     """
     d = _side_diag(sec, face)
     why = _refusal(sec, p)
-    if why is not None and why.startswith("ambiguous") and sec.alternative is not None:
-        return _by_fine_fits(img, band, sec, face, z, gsd, gsd_foot, width, p, why, d)
+    if why is not None and sec.alternative is not None and why == _ambiguity(sec, p):
+        return _by_fine_fits(img, band, sec, sec.alternative, face, z, gsd, gsd_foot, width, p, why, d)
     if why is not None:
         return SideResult(why, diag=d)
     return _measure_section(img, band, sec, face, z, gsd, gsd_foot, width, p, d)
 
 
-def _by_fine_fits(img, band, sec: Section, face, z, gsd, gsd_foot, width, p, why: str, d: dict) -> SideResult:
+def _by_fine_fits(
+    img, band, sec: Section, alt: Section, face, z, gsd, gsd_foot, width, p, why: str, d: dict
+) -> SideResult:
     """An ambiguous side decided by the fine fits, or refused with ``why``.
 
     The coarse windows reach millimetres either way, so another structure (the pallet's fixed steel
@@ -85,9 +87,8 @@ def _by_fine_fits(img, band, sec: Section, face, z, gsd, gsd_foot, width, p, why
     top edges stand the profile's width apart. The side is measured on one explanation when its
     edges make one profile (:func:`_one_profile`) and the other's clearly do not
     (:func:`_not_one_profile`); else it stays ambiguous."""
-    alt = sec.alternative
-    if alt is None or alt.line is None or sec.line is None:
-        return SideResult(why, diag=d)
+    if alt.line is None or sec.line is None:  # a bug: choose() gives an alternative only to a line
+        raise RuntimeError("_by_fine_fits: an explanation without its line")
     mine = _measure_section(
         img, band, replace(sec, ambiguous=None, runner_up=0.0), face, z, gsd, gsd_foot, width, p, dict(d)
     )
@@ -110,7 +111,7 @@ def _one_profile(res: SideResult) -> bool:
 
 
 def _not_one_profile(res: SideResult) -> str | None:
-    """Why an explanation's edges cannot be one profile's (refused by :func:`_disagreement`, or two top
+    """Why an explanation's edges cannot be one profile's (refused by :func:`_height_mismatch`, or two top
     edges farther from the width than twice what one profile's may be), or None. (The foot and outer
     edge's own check, at once the limit, is a fine one: here it counts at twice the limit too.)"""
     dg = res.diag or {}
@@ -148,11 +149,15 @@ def _measure_section(img, band, sec: Section, face, z, gsd, gsd_foot, width, p: 
         f0 = next(iter(fits.values()))
         return SideResult(fit_problem(f0.as_tuple(), p), stats=fit_stats(f0.fit, len(f0.u)), diag=d)
     hgt = _height(img, band, clean, face, z, p)
+    gap = None  # the top edge's (else the foot's) stand from the outer edge less the width
     if "outer" in clean and width is not None and ("top" in clean or "foot" in clean):
-        d["width_gap"] = width_gap(clean, "top" if "top" in clean else "foot", um, gsd, width, p)
-    why = _disagreement(clean, hgt, z, um, gsd, width, p)
+        gap = d["width_gap"] = width_gap(clean, "top" if "top" in clean else "foot", um, gsd, width, p)
+    why = _height_mismatch(hgt, z)
     if why is not None:
-        d["not_one_face"] = why.startswith("its inner top edge and its inner foot imply")
+        d["not_one_face"] = True
+        return SideResult(why, diag=d)
+    why = _disagreement(clean, gap)
+    if why is not None:
         return SideResult(why, diag=d)
     role = next(r for r in ("top", "outer", "foot") if r in clean)  # the foot, among magnets and grime, last
     if role == "foot" and sec.score < FOOT_ALONE_SCORE:
@@ -207,6 +212,17 @@ def _refusal(sec: Section, p: GuidedParams) -> str | None:
             f"no straight formwork edge within ±{p.coarse_search_mm:g} mm of its design position "
             f"({sec.reason}: hidden, missing, or the panel is elsewhere)"
         )
+    amb = _ambiguity(sec, p)
+    if amb is not None:
+        return amb
+    forced = {"rising": 1, "falling": -1}.get(p.polarity)
+    if forced is not None and sec.polarity.get("top") != forced:
+        return f"its inner top edge does not step the forced way ({p.polarity})"
+    return None
+
+
+def _ambiguity(sec: Section, p: GuidedParams) -> str | None:
+    """Why the side's cross-section is ambiguous (two different edges explain it), or None."""
     if sec.ambiguous is not None:
         return f"ambiguous: {sec.ambiguous}; not measured"
     if sec.runner_up >= p.ambiguity * sec.score:
@@ -214,9 +230,6 @@ def _refusal(sec: Section, p: GuidedParams) -> str | None:
             f"ambiguous: two different edges explain the profile's cross-section almost equally "
             f"(scores {sec.score:.2f} and {sec.runner_up:.2f}); not measured on either"
         )
-    forced = {"rising": 1, "falling": -1}.get(p.polarity)
-    if forced is not None and sec.polarity.get("top") != forced:
-        return f"its inner top edge does not step the forced way ({p.polarity})"
     return None
 
 
@@ -235,24 +248,29 @@ def _fit_roles(img: FineImage, band: Band, sec: Section, roles, z, gsd, gsd_foot
     return fits
 
 
-def _disagreement(clean: dict, hgt: dict | None, z, um, gsd, width, p) -> str | None:
-    """Why the clean roles' edges cannot all be the one profile's, or None."""
-    if hgt is not None:
-        # a vertical face: its top edge (on the top plane) and its foot (on the table) are one line, up
-        # to the parallax of a profile height that differs from the design's. A difference that would
-        # need a profile far taller or shorter than designed means one of them is another edge.
-        lim = max(5.0, 0.05 * -z) + 3.0 * hgt["std_fit_mm"]  # the lines' own: the bias floors do not widen it
-        if not (np.isfinite(hgt["height_mm"]) and np.isfinite(lim)) or abs(hgt["height_mm"] + z) > lim:
-            return (
-                f"its inner top edge and its inner foot imply a profile {hgt['height_mm'] + z:+.0f} mm off "
-                f"the design's height (limit ±{lim:.0f} mm): one of them is another edge; not measured"
-            )
-    if "top" not in clean and "foot" in clean and "outer" in clean:
-        # without the top edge, the foot and the outer edge (less the width) must tell the same story
-        gap, lim = width_gap(clean, "foot", um, gsd, width, p)
-        if abs(gap) > lim:
-            return (
-                f"its inner top edge has no clean contrast, and its inner foot and outer edge disagree "
-                f"by {gap:+.1f} mm: not measured on either"
-            )
+def _height_mismatch(hgt: dict | None, z) -> str | None:
+    """Why the clean top edge and foot cannot be one vertical face of the design's height, or None.
+
+    A vertical face: its top edge (on the top plane) and its foot (on the table) are one line, up
+    to the parallax of a profile height that differs from the design's. A difference that would
+    need a profile far taller or shorter than designed means one of them is another edge."""
+    if hgt is None:
+        return None
+    lim = max(5.0, 0.05 * -z) + 3.0 * hgt["std_fit_mm"]  # the lines' own: the bias floors do not widen it
+    if not (np.isfinite(hgt["height_mm"]) and np.isfinite(lim)) or abs(hgt["height_mm"] + z) > lim:
+        return (
+            f"its inner top edge and its inner foot imply a profile {hgt['height_mm'] + z:+.0f} mm off "
+            f"the design's height (limit ±{lim:.0f} mm): one of them is another edge; not measured"
+        )
+    return None
+
+
+def _disagreement(clean: dict, gap: tuple | None) -> str | None:
+    """Without a clean top edge, why the foot and the outer edge (less the width) cannot be the one
+    profile's (``gap``: the foot's stand from it and its limit, :func:`width_gap`), or None."""
+    if "top" not in clean and "foot" in clean and gap is not None and abs(gap[0]) > gap[1]:
+        return (
+            f"its inner top edge has no clean contrast, and its inner foot and outer edge disagree "
+            f"by {gap[0]:+.1f} mm: not measured on either"
+        )
     return None

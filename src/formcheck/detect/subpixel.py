@@ -114,9 +114,10 @@ def sample_gradient(gray, tr: Transfer, px_x, px_y, sigma_px: float = 0.7, crops
     float positions: the crop is linearised with the camera's transfer curve first.
 
     ``crops``: gradient crops made so far for the same edge (its passes look at nearly the same
-    pixels); one that holds the needed pixels is sampled instead of a new one, with the same values
-    (the pad covers the blur, the difference and the cubic's reach, so a larger crop changes no
-    sample). A new crop is made a few pixels wider and added to it."""
+    pixels); one that holds the needed pixels is sampled instead of a new one. The pad covers the
+    blur, the difference and the cubic's reach, so a larger crop gives the same samples up to the
+    rounding of OpenCV's vector paths (1e-11 mm on a side's line). A new crop is made a few pixels
+    wider and added to it."""
     H, W = gray.shape
     pad = int(np.ceil(3 * sigma_px)) + 3
     x0 = int(max(0, np.floor(px_x.min()) - pad))

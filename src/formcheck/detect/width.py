@@ -63,12 +63,18 @@ def _told_from_the_face(evidence: list, secs: list, w: float, reach: float, p) -
     A width seen only on such sides may be that; a side whose face is hidden, or of another
     apparent width, tells the two apart."""
     return any(
+        _both_top_edges(sec, p) and (ev.face_w == 0.0 or abs(ev.face_w - w) > reach) for ev, sec in zip(evidence, secs)
+    )
+
+
+def _both_top_edges(sec: Section, p) -> bool:
+    """A decided side whose two top edges both show clear contrast (the sides that measure a width)."""
+    return (
         sec.line is not None
         and sec.ambiguous is None
+        and sec.width_mm is not None
         and sec.seen("top", 2 * p.min_contrast)
         and sec.seen("outer", 2 * p.min_contrast)
-        and (ev.face_w == 0.0 or abs(ev.face_w - w) > reach)
-        for ev, sec in zip(evidence, secs)
     )
 
 
@@ -80,15 +86,7 @@ def fine_width(img, bands, sections, z, gsd, p):
     more, one that disagrees with the others' median by more than three of its own sigmas (or of
     their spread) is left out. It carries a side whose inner top edge has no contrast from its
     outer top edge, and steadies the sides where both are seen."""
-    clear = [
-        (band, sec)
-        for band, sec in zip(bands, sections)
-        if sec.line is not None
-        and sec.ambiguous is None
-        and sec.width_mm is not None
-        and sec.seen("top", 2 * p.min_contrast)
-        and sec.seen("outer", 2 * p.min_contrast)
-    ]
+    clear = [(band, sec) for band, sec in zip(bands, sections) if _both_top_edges(sec, p)]
     got = [g for g in (_side_width(img, band, sec, z, gsd, p) for band, sec in clear) if g is not None]
     ws = [g[0] for g in got]
     vs = [g[1] for g in got]
