@@ -78,3 +78,22 @@ def test_one_line_alone_is_not_taken_for_either_top_edge():
     # a box-out's one edge is the concrete's boundary: its far edge lies inside the box-out
     box = secs["W1"][0]
     assert box.ambiguous is None and box.line is not None and abs(box.line.v0) < 3.0
+
+
+def test_the_outer_proposals_score_only_the_widths_they_are_chosen_with():
+    """``with_outer_proposals`` scores the grid's widths near the width it is given only: each new
+    proposal's score with that width is the one the whole grid gives, and fewer widths are kept."""
+    from formcheck.detect.coarse import _propose_all, with_outer_proposals
+
+    rng = np.random.default_rng(5)
+    ev = evidence(band(CLEAR, rng))
+    for width, tol in ((60.0, 2.0), (47.0, 3.0), (132.0, 2.0)):
+        grown = with_outer_proposals(ev, width, tol=tol, **KW)
+        new = grown.proposals[len(ev.proposals) :]
+        assert new, "a top-band line proposes an outer top edge"
+        full = _propose_all(
+            ev, *ev.sums, [q.line for q in new], KW["min_contrast"], KW["width_range_mm"], KW["strip_mm"]
+        )
+        for q, f in zip(new, full):
+            assert len(q.widths) < len(f.widths)
+            assert q.score(width, tol) == f.score(width, tol)

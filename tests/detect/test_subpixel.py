@@ -38,3 +38,23 @@ def test_a_coarse_line_a_little_off_in_angle_still_finds_its_edge(design, camera
     assert np.max(np.abs(off["beta"] @ np.vstack([np.ones_like(ui), ui]) - slope * (ui - um))) > h
     assert abs((off["beta"] - exact["beta"]) @ [1.0, um]) < 0.05
     assert abs(off["beta"][1] - exact["beta"][1]) < 1e-4
+
+
+def test_an_edge_already_fitted_is_not_fitted_again_from_a_nearby_line(design, camera):
+    """A coarse line within half the fine window of an edge already fitted (the width pass's outer
+    edge, asked for again with the finer width) gets that fit; one farther off is fitted anew."""
+    sc = generate(design, camera, Deviations())
+    p = GuidedParams()
+    z = edge_height_mm(design)
+    gsd = camera.gsd_mm([*design.outline.corners_mm.mean(axis=0), z])
+    h = fine_halfwidth_mm(gsd, p)
+    band = contour_bands(design.outline)[0]
+    um = 0.5 * band.length
+    img = FineImage(sc.image, resolve(camera.transfer, sc.image.dtype), camera, {})
+    sign = next(s for s in (1, -1) if fine_two_pass(img, band, z, gsd, Line(0.0, 0.0, um), s, p)[2] is not None)
+    first = fine_two_pass(img, band, z, gsd, Line(0.0, 0.0, um), sign, p)
+    near = fine_two_pass(img, band, z, gsd, Line(0.3 * h, 0.0, um), sign, p)
+    assert near[2] is first[2]  # the same fit, not a new one
+    far = fine_two_pass(img, band, z, gsd, Line(0.8 * h, 0.0, um), sign, p)
+    assert far[2] is not first[2]
+    assert abs((far[2]["beta"] - first[2]["beta"]) @ [1.0, um]) < 0.05  # the same edge, fitted again

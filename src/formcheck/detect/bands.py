@@ -11,6 +11,7 @@ explains why).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 
 import cv2
 import numpy as np
@@ -115,15 +116,20 @@ def _band_pixels(camera: Camera, band: Band, z: float, u, v, node_mm: float = 20
     return out[..., 0], out[..., 1]
 
 
+@lru_cache(maxsize=8)
+def _log_table(transfer: Transfer, n: int) -> np.ndarray:
+    """log(linear light + 0.5) of every code 0..n-1, float32."""
+    return np.log(lut(transfer, n).astype(np.float64) + 0.5).astype(np.float32)
+
+
 def log_light(gray: np.ndarray, transfer: Transfer, px_x, px_y):
     """log(linear light + 0.5) at float pixel positions (bilinear on the codes), NaN outside."""
     H, W = gray.shape
     s = cv2.remap(
         gray, px_x.astype(np.float32), px_y.astype(np.float32), cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE
-    ).astype(np.float32)
+    )
     n = 65536 if gray.dtype == np.uint16 else 256
-    table = np.log(lut(transfer, n).astype(np.float64) + 0.5).astype(np.float32)
-    out = np.interp(s, np.arange(n, dtype=np.float32), table).astype(np.float32)
+    out = _log_table(transfer, n)[s]  # the remap keeps the image's integer codes: a look-up
     inside = (px_x >= 0) & (px_x <= W - 1) & (px_y >= 0) & (px_y <= H - 1)
     out[~inside] = np.nan
     return out

@@ -9,7 +9,7 @@ profile's other edges, for every profile width tried at once.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -106,6 +106,8 @@ class BandSums:
         # float32: the sums of a few hundred log levels keep 1e-4 of a step, far below min_contrast
         self.C = np.vstack([np.zeros((1, L.shape[1])), np.cumsum(L, axis=0)]).astype(np.float32)
         self.Cf = self.C.ravel()
+        # the rise to the next row, so that a look-up between rows reads two tables at one index
+        self.Df = np.vstack([np.diff(self.C, axis=0), np.zeros((1, L.shape[1]), np.float32)]).ravel()
         self.cols = np.arange(L.shape[1])
 
     def _integral(self, x: np.ndarray) -> np.ndarray:
@@ -114,8 +116,7 @@ class BandSums:
         i0 = y.astype(np.intp)
         f = y - i0
         flat = i0 * self.C.shape[1] + self.cols  # row i0 + 1 <= nv always: C has nv + 1 rows
-        c0 = np.take(self.Cf, flat)
-        return c0 + f * (np.take(self.Cf, flat + self.C.shape[1]) - c0)
+        return np.take(self.Cf, flat) + f * np.take(self.Df, flat)
 
     def steps(self, B: np.ndarray, t_mm, a_mm: float, b_in_mm, b_out_mm) -> tuple[np.ndarray, np.ndarray]:
         """Median step (level beyond minus level before) across lines at offsets ``t_mm`` from each
@@ -164,22 +165,24 @@ class Proposal:
     outer_weight: np.ndarray  # outer edge's term minus the plain-top-face penalty, per width
 
     prior: float = 0.0  # placement prior (<= 0): the panel stands near its design position
+    width_step: float = 0.0  # the grid's step (mm): ``widths`` may hold only a part of the grid
 
     def score(self, width: float | None, tol: float) -> tuple[float, float | None, float]:
         """(score, width used, outer step) with the width within ±tol of ``width`` (any when None).
 
         ``outer_weight`` is the outer edge's term less a penalty where the top face between the two
         top edges is not plain."""
-        step = float(self.widths[1] - self.widths[0]) if len(self.widths) > 1 else 0.0
-        sel = (
-            np.ones(len(self.widths), bool)
-            if width is None
-            else np.abs(self.widths - width) <= max(tol, 0.5 * step) + 1e-9
-        )
+        sel = np.ones(len(self.widths), bool) if width is None else near_width(self.widths, width, tol, self.width_step)
         if not sel.any():
             return self.base + self.prior, None, float("nan")
         k = np.flatnonzero(sel)[int(np.argmax(self.outer_weight[sel]))]
         return self.base + self.prior + float(self.outer_weight[k]), float(self.widths[k]), float(self.outer[k])
+
+
+def near_width(widths: np.ndarray, width: float, tol: float, step: float) -> np.ndarray:
+    """Which of a grid's widths (mm, ``step`` apart) count as ``width`` within ±``tol``: within
+    ``tol``, or within half a step where the grid is coarser."""
+    return np.abs(widths - width) <= max(tol, 0.5 * step) + 1e-9
 
 
 @dataclass(frozen=True)
@@ -192,6 +195,8 @@ class SideEvidence:
     face_w: float
     reason: str | None = None
     search_mm: float = 80.0
+    #: the bands' cumulative sums (top, foot or None), kept for the proposals added later
+    sums: tuple | None = field(default=None, repr=False, compare=False)
 
 
 def gather(
@@ -231,9 +236,9 @@ def gather(
         ]
     cands = _dedupe([c for c in cands if abs(c.v0) <= search_mm], max(2.0, 1.5 * dv))
     ev = SideEvidence(S, lines_top, [], face_w, search_mm=search_mm)
-    top_s, foot_s = BandSums(top, S), (None if foot is None else BandSums(foot, S))
-    props = _propose_all(ev, top_s, foot_s, cands, min_contrast, width_range_mm, strip_mm)
-    return SideEvidence(S, lines_top, props, face_w, None if props else "no straight edge along it", search_mm)
+    sums = (BandSums(top, S), None if foot is None else BandSums(foot, S))
+    props = _propose_all(ev, *sums, cands, min_contrast, width_range_mm, strip_mm)
+    return SideEvidence(S, lines_top, props, face_w, None if props else "no straight edge along it", search_mm, sums)
 
 
 def _dedupe(lines: list, tol: float) -> list:
@@ -252,13 +257,17 @@ def with_outer_proposals(
     min_contrast: float,
     width_range_mm: tuple[float, float],
     strip_mm: float,
+    tol: float,
 ) -> SideEvidence:
-    """Add the proposals that take each top-band line for the outer top edge, ``width`` beyond."""
+    """Add the proposals that take each top-band line for the outer top edge, ``width`` beyond.
+
+    They are chosen with that width (within ±``tol``) only, so only those widths are scored."""
     if ev.reason is not None:
         return ev
     S = ev.samples
-    top = BandSums(fill_nan(S.top), S)
-    foot = BandSums(fill_nan(S.foot), S) if (S.foot is not None and ev.face_w > 0) else None
+    if ev.sums is None:  # a bug: gather keeps them on every side it found lines on
+        raise RuntimeError("with_outer_proposals: the side's band sums are missing")
+    top, foot = ev.sums
     have = [p.line for p in ev.proposals]
     new = [ln.shifted(-width) for ln in ev.lines_top]
     new = [
@@ -266,8 +275,8 @@ def with_outer_proposals(
         for ln in _dedupe(new, max(2.0, 1.5 * S.dv))
         if abs(ln.v0) <= search_mm and all(abs(ln.v0 - h.v0) > max(2.0, 1.5 * S.dv) for h in have)
     ]
-    props = ev.proposals + _propose_all(ev, top, foot, new, min_contrast, width_range_mm, strip_mm)
-    return SideEvidence(S, ev.lines_top, props, ev.face_w, ev.reason, ev.search_mm)
+    props = ev.proposals + _propose_all(ev, top, foot, new, min_contrast, width_range_mm, strip_mm, (width, tol))
+    return SideEvidence(S, ev.lines_top, props, ev.face_w, ev.reason, ev.search_mm, ev.sums)
 
 
 def step_windows_mm(dv: float) -> tuple[float, float]:
@@ -289,9 +298,12 @@ def _edge_terms(step: np.ndarray, agree: np.ndarray, min_contrast: float) -> np.
     return np.where(ok, agree * (0.7 + 0.3 * np.minimum(np.abs(np.nan_to_num(step)) / 0.5, 1.0)), 0.0)
 
 
-def _propose_all(ev: SideEvidence, top: BandSums, foot, lines: list, min_contrast, width_range, strip_mm) -> list:
+def _propose_all(
+    ev: SideEvidence, top: BandSums, foot, lines: list, min_contrast, width_range, strip_mm, near=None
+) -> list:
     """Score proposed inner top edges (all of a side's at once): the edges found where the model puts
-    the profile's edges, less the edges found inside its top face, which the model says is plain."""
+    the profile's edges, less the edges found inside its top face, which the model says is plain.
+    ``near``: ``(width, tol)``, to score only the grid's widths that count as that width."""
     if not lines:
         return []
     S = ev.samples
@@ -318,11 +330,14 @@ def _propose_all(ev: SideEvidence, top: BandSums, foot, lines: list, min_contras
         base = base + _edge_terms(s_f, ag_f[:, 0], min_contrast)
     # the outer top edge, for every width
     widths = np.arange(width_range[0], width_range[1] + 1e-9, WIDTH_STEP * dv)
+    if near is not None:
+        widths = widths[near_width(widths, near[0], near[1], WIDTH_STEP * dv)]
     s_o, ag_o = top.steps(B, widths, a, np.minimum(b, widths - a), b)
     wgt = _edge_terms(s_o, ag_o, min_contrast)
     # edges inside the top face (between the two top edges, clear of both): the running maximum
     # of the step across lines from 3a in, for every width
     t_in = np.arange(3 * a, width_range[1], WIDTH_STEP * dv)
+    t_in = t_in[t_in <= (widths.max() if len(widths) else 0.0) - 3 * a + 1e-9]
     s_in, _ = top.steps(B, t_in, dv, dv + 3.0, dv + 3.0)
     run = np.maximum.accumulate(np.nan_to_num(np.abs(s_in)), axis=1)
     k_end = np.searchsorted(t_in, widths - 3 * a, side="right") - 1
@@ -339,5 +354,5 @@ def _propose_all(ev: SideEvidence, top: BandSums, foot, lines: list, min_contras
             contrast["foot"] = float(s_f[k])
         # the panel is placed near its design position: a weak prior, 0.5 at the search's end
         prior = -0.5 * (ln.v0 / ev.search_mm) ** 2
-        out.append(Proposal(ln, float(base[k]), contrast, widths, s_o[k], wgt[k] - pen[k], prior))
+        out.append(Proposal(ln, float(base[k]), contrast, widths, s_o[k], wgt[k] - pen[k], prior, WIDTH_STEP * dv))
     return out

@@ -233,7 +233,7 @@ def choose_all(evidence: dict, pairs: dict, width: float | None, tol: float, kw:
     for cid, evs in evidence.items():
         w = width  # the box-outs are of the same profile stock as the outline (docs/detector.md)
         if w is not None:
-            evs = [with_outer_proposals(ev, w, **kw) for ev in evs]
+            evs = [with_outer_proposals(ev, w, tol=tol, **kw) for ev in evs]
         adj: list = [None] * len(evs)
         for i, j in pairs[cid]:
             adj[i], adj[j] = size_adjustments(evs[i], evs[j], w, tol)

@@ -154,13 +154,18 @@ def fine_two_pass(img: FineImage, band, z, gsd, line: Line, s: int, p: GuidedPar
     first pass's line. ``wide``: the fitted line may stand as far from the coarse one as the wide
     window reaches (the width pass, whose coarse outer line carries the coarse width's error), else
     only the normal window. Results are kept in ``img.fine_cache`` (the width pass and the side's
-    measurement fit the same edges)."""
+    measurement fit the same edges), and an edge already fitted from a coarse line within half the
+    window of this one is taken as it is (:func:`_same_edge`)."""
     h = fine_halfwidth_mm(gsd, p)
     h1 = max(2 * h, 8.0)
-    key = (band.start.tobytes(), band.d.tobytes(), float(z), round(line.v0, 9), round(line.slope, 12), s)
+    edge = (band.start.tobytes(), band.d.tobytes(), float(z), s)
+    key = (*edge, round(line.v0, 9), round(line.slope, 12))
     hit = img.fine_cache.get(key)
     if hit is None:
+        hit = _same_edge(img.fine_cache.get(edge, ()), band, line, 0.5 * h)
+    if hit is None:
         hit = img.fine_cache[key] = _fine_fit(img, band, z, gsd, line, s, p, h, h1)
+        img.fine_cache.setdefault(edge, []).append(hit)
     u, v, fit = hit
     if fit is not None:
         # the fine line may follow the edge a little off the coarse one, never wander to another edge:
@@ -173,6 +178,18 @@ def fine_two_pass(img: FineImage, band, z, gsd, line: Line, s: int, p: GuidedPar
         if abs(a + b * um - line.at(um)) > (h1 if wide else h) or np.any(np.abs(a + b * ui - line.at(ui)) > h1):
             fit = None
     return u, v, fit
+
+
+def _same_edge(fitted, band: Band, line: Line, tol: float):
+    """The fit, among ``fitted`` (fits of one band's edges on one plane, of one sign), whose line lies
+    within ``tol`` (mm) of ``line`` all along the side, or None: fitting from ``line`` would search
+    the same pixels and end, centred on that edge, on the same points."""
+    ends = np.array([0.0, band.length])
+    for hit in fitted:
+        fit = hit[2]
+        if fit is not None and np.all(np.abs(fit["beta"][0] + fit["beta"][1] * ends - line.at(ends)) <= tol):
+            return hit
+    return None
 
 
 def _fine_fit(img: FineImage, band, z, gsd, line: Line, s: int, p: GuidedParams, h: float, h1: float):
