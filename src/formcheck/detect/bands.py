@@ -21,7 +21,16 @@ from ..design import Contour, contour_sides
 from ..geometry import to_3d
 from ..imaging.transfer import Transfer, lut
 
-__all__ = ["Band", "Line", "SideSamples", "contour_bands", "coarse_step_mm", "face_geometry", "sample_side"]
+__all__ = [
+    "Band",
+    "Line",
+    "SideSamples",
+    "contour_bands",
+    "coarse_step_mm",
+    "face_geometry",
+    "project_along",
+    "sample_side",
+]
 
 
 @dataclass(frozen=True)
@@ -95,24 +104,32 @@ class SideSamples:
 
 
 def _band_pixels(camera: Camera, band: Band, z: float, u, v, node_mm: float = 20.0):
-    """Pixel positions of the band grid, shape (len(v), len(u)) each.
+    """Pixel positions of the band grid, shape (len(v), len(u)) each (:func:`project_along` across
+    the side from each column's point on it)."""
+    return project_along(camera, band.start + np.asarray(u)[:, None] * band.d, band.m, v, z, node_mm)
 
-    Exact projections on every column at v nodes ``node_mm`` apart, linear in between: over
-    20 mm the projection (distortion included) departs from linear by far less than 0.05 px,
-    which the coarse search, sampling every 1.5 mm, cannot see.
+
+def project_along(camera: Camera, origins, dirs, t, z: float, node_mm: float = 20.0):
+    """Pixel positions of the points ``origins + t·dirs`` on the plane z: ``origins`` (n, 2) mm, ``dirs``
+    (n, 2) or (2,) unit, ``t`` (k,) mm increasing; x and y of shape (k, n) each.
+
+    Exact projections on every line at t nodes ``node_mm`` apart, linear in between: over 20 mm the
+    projection (distortion included) departs from linear by far less than 0.05 px, which the coarse
+    stages, sampling every 1.5 mm, cannot see.
     """
-    n_nodes = max(2, int(np.ceil((v[-1] - v[0]) / node_mm)) + 1)
-    vn = np.linspace(v[0], v[-1], n_nodes)
-    U, VN = np.meshgrid(u, vn)
-    pts = band.start + U.ravel()[:, None] * band.d + VN.ravel()[:, None] * band.m
-    px = camera.project(to_3d(pts, z)).reshape(n_nodes, len(u) * 2)
-    pos = np.interp(v, vn, np.arange(n_nodes))
+    t = np.asarray(t, float)
+    n = len(origins)
+    n_nodes = max(2, int(np.ceil((t[-1] - t[0]) / node_mm)) + 1)
+    tn = np.linspace(t[0], t[-1], n_nodes)
+    pts = (origins[None, :, :] + tn[:, None, None] * np.broadcast_to(dirs, (n, 2))[None, :, :]).reshape(-1, 2)
+    px = camera.project(to_3d(pts, z)).reshape(n_nodes, n * 2)
+    pos = np.interp(t, tn, np.arange(n_nodes))
     i0 = np.clip(np.floor(pos).astype(int), 0, n_nodes - 2)
     f = pos - i0
-    M = np.zeros((len(v), n_nodes))
-    M[np.arange(len(v)), i0] = 1 - f
-    M[np.arange(len(v)), i0 + 1] += f
-    out = (M @ px).reshape(len(v), len(u), 2)
+    M = np.zeros((len(t), n_nodes))
+    M[np.arange(len(t)), i0] = 1 - f
+    M[np.arange(len(t)), i0 + 1] += f
+    out = (M @ px).reshape(len(t), n, 2)
     return out[..., 0], out[..., 1]
 
 

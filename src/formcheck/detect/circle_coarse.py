@@ -16,7 +16,7 @@ import numpy as np
 from scipy import ndimage
 
 from ..geometry import to_3d
-from .bands import coarse_step_mm, log_light
+from .bands import coarse_step_mm, log_light, project_along
 from .circlefit import fit_circle
 from .coarse import step_windows_mm
 from .params import GuidedParams
@@ -134,10 +134,11 @@ def _patch_light(img: FineImage, c0, k, z, every: int = 8) -> np.ndarray:
 
 def ray_light(img: FineImage, c, r, t, theta, z) -> np.ndarray:
     """Log linear light on rays from ``c`` at angles theta, at radii ``r + t`` on the plane z
-    (through the camera model), shape (len(theta), len(t)); NaN outside the image."""
-    pts = (c + (r + t)[None, :, None] * unit_vectors(theta)[:, None, :]).reshape(-1, 2)
-    q = img.camera.project(to_3d(pts, z))
-    return log_light(img.gray, img.tr, q[None, :, 0], q[None, :, 1])[0].reshape(len(theta), len(t))
+    (through the camera model, :func:`~formcheck.detect.bands.project_along`), shape (len(theta),
+    len(t)); NaN outside the image."""
+    u = unit_vectors(theta)
+    qx, qy = project_along(img.camera, c + r * u, u, t, z)  # (len(t), len(theta)) each
+    return log_light(img.gray, img.tr, qx, qy).T
 
 
 def _relocate(img: FineImage, c, r, z, dv, p: GuidedParams, n_iter: int = 4):

@@ -210,9 +210,11 @@ def gather(
     parallax_mm: float | None,
     strip_mm: float,
     min_face_mm: float = 0.0,
+    near: tuple[float, float] | None = None,
 ) -> SideEvidence:
     """Find the straight lines of a side's two bands and score each as the inner top edge (as
-    itself, or as the inner foot), over the whole range of profile widths.
+    itself, or as the inner foot), over the whole range of profile widths, or with ``near`` =
+    ``(width, tol)`` only the widths that count as that one (a side chosen with a known width).
 
     The table band is used only where the inner face's parallax exceeds ``min_face_mm`` (and three
     coarse steps): on a narrower face the fine window around the foot also holds the top edge's
@@ -237,7 +239,7 @@ def gather(
     cands = _dedupe([c for c in cands if abs(c.v0) <= search_mm], max(2.0, 1.5 * dv))
     ev = SideEvidence(S, lines_top, [], face_w, search_mm=search_mm)
     sums = (BandSums(top, S), None if foot is None else BandSums(foot, S))
-    props = _propose_all(ev, *sums, cands, min_contrast, width_range_mm, strip_mm)
+    props = _propose_all(ev, *sums, cands, min_contrast, width_range_mm, strip_mm, near)
     return SideEvidence(S, lines_top, props, face_w, None if props else "no straight edge along it", search_mm, sums)
 
 

@@ -173,29 +173,11 @@ def _coarse_stage(img: FineImage, design: Design, gsd: float, p: GuidedParams, d
     kw: dict[str, Any] = dict(
         search_mm=p.coarse_search_mm, min_contrast=p.min_contrast, width_range_mm=w_range, strip_mm=p.strip_mm
     )
-    evidence = {}
-    for cid, bands in bands_of.items():
-        evidence[cid] = [
-            gather(
-                sample_side(
-                    img.gray,
-                    img.tr,
-                    camera,
-                    b,
-                    -z_of[cid],
-                    gsd,
-                    search_mm=p.coarse_search_mm,
-                    width_max_mm=w_max,
-                    face_visible=f[0] is not None,
-                ),
-                max_angle_deg=p.max_angle_deg,
-                min_support=0.8 * p.min_fraction_seen,
-                parallax_mm=f[0],
-                min_face_mm=fine_halfwidth_mm(gsd, p) + 2.0 * gsd,
-                **kw,
-            )
-            for b, f in zip(bands, faces[cid])
-        ]
+
+    def evidence_of(cid, near=None):
+        return _evidence(img, bands_of[cid], faces[cid], z_of[cid], gsd, w_max, p, kw, near)
+
+    evidence = {"outline": evidence_of("outline")}  # the box-outs once the width is known (below)
     width, width_src, tol = (float(width_design), "design", 2.0) if width_design else (None, None, 3.0)
     pairs = {c.id: opposite_sides(c.corners_mm) for c in design.contours}
     learned = None
@@ -204,9 +186,7 @@ def _coarse_stage(img: FineImage, design: Design, gsd: float, p: GuidedParams, d
             img, evidence["outline"], bands_of["outline"], pairs["outline"], z_of["outline"], gsd, tol, kw, p
         )
         width_src = None if width is None else "learned from the sides where both top edges are seen"
-    rest = {cid: ev for cid, ev in evidence.items() if learned is None or cid != "outline"}
-    sections = {"outline": learned} if learned is not None else {}
-    sections.update(choose_all(rest, pairs, width, tol, kw))
+    sections = {"outline": learned} if learned is not None else choose_all(evidence, pairs, width, tol, kw)
     diag["profile_width_mm"] = width
     diag["profile_width_source"] = width_src
     if all(sec.line is None for sec in sections["outline"]):
@@ -219,12 +199,44 @@ def _coarse_stage(img: FineImage, design: Design, gsd: float, p: GuidedParams, d
         width, tol = fine_width[0], 2.0
         sections = choose_all(evidence, pairs, width, tol, kw)
         diag["profile_width_mm"] = width
+    # the box-outs, of the same profile stock (docs/detector.md), chosen with the outline's width: only
+    # the widths that count as it are scored
+    rest = {c.id: evidence_of(c.id, None if width is None else (width, tol)) for c in design.contours if c.is_opening}
+    sections.update(choose_all(rest, pairs, width, tol, kw))
     diag["profile_width_fine"] = (
         None if fine_width is None else {"width_mm": fine_width[0], "std_mm": fine_width[1], "sides": fine_width[2]}
     )
     if fine_width is None and width_design:
         fine_width = (float(width_design), 0.2, 1)  # as designed: a rolled profile's width to a few tenths
     return _Coarse(img, bands_of, faces, z_of, sections, fine_width)
+
+
+def _evidence(img: FineImage, bands: list, faces: list, z: float, gsd: float, w_max: float, p, kw: dict, near):
+    """The coarse evidence of a contour's sides (:func:`formcheck.detect.coarse.gather` on their bands,
+    sampled on their top plane ``z`` and the table); ``near``: the width (mm) and tolerance they are
+    chosen with, when known (only the widths that count as it are scored)."""
+    return [
+        gather(
+            sample_side(
+                img.gray,
+                img.tr,
+                img.camera,
+                b,
+                -z,
+                gsd,
+                search_mm=p.coarse_search_mm,
+                width_max_mm=w_max,
+                face_visible=f[0] is not None,
+            ),
+            max_angle_deg=p.max_angle_deg,
+            min_support=0.8 * p.min_fraction_seen,
+            parallax_mm=f[0],
+            min_face_mm=fine_halfwidth_mm(gsd, p) + 2.0 * gsd,
+            near=near,
+            **kw,
+        )
+        for b, f in zip(bands, faces)
+    ]
 
 
 def _measure_contour(img, c: Contour, bands, sections, faces, z, gsd, gsd_foot, width, p, diag):
