@@ -2,6 +2,8 @@
 top edges combined, and their disagreement in the uncertainty; an ambiguous side decided by the fine
 fits of its two explanations."""
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
@@ -162,4 +164,31 @@ def test_an_ambiguous_side_is_measured_only_where_one_explanation_is_a_profile_a
     else:
         assert r is not got[measured_on] and r.reason is None and r.diag is not None
         assert "is refused" in r.diag["decided_by"] and r.notes and "two explanations" in r.notes[-1]
+        assert f"{75.0 - 2 * measured_on:+.0f} mm away" in r.diag["decided_by"]
+
+
+@pytest.mark.parametrize(
+    "forced, far, measured_on",
+    [("auto", NOT_WIDTH, 0.0), ("rising", NOT_WIDTH, 0.0), ("falling", NOT_WIDTH, None), ("falling", ONE_FACE, 75.0)],
+)
+def test_a_forced_polarity_holds_for_a_side_the_fine_fits_decide(monkeypatch, forced, far, measured_on):
+    """The near explanation's inner top edge rises, the far one's falls; the near one's edges make one
+    profile. With the polarity forced to falling, the near one is no explanation at all: the side is
+    measured on the far one only if its own edges make one profile, and never on an edge of the
+    other sign."""
+    amb = _ambiguous()
+    amb = replace(amb, alternative=replace(amb.alternative, polarity={"top": -1}))
+    got = {0.0: ONE_FACE, 75.0: far}
+
+    def fake(img, band, sec, *a):
+        return got[sec.line.v0]
+
+    monkeypatch.setattr(side, "_measure_section", fake)
+    band = Band(np.zeros(2), np.array([1.0, 0.0]), np.array([0.0, -1.0]), 3000.0)
+    p = GuidedParams(polarity=forced)
+    r = side.measure_side(None, band, amb, (-40.0, 30.0), -200.0, 1.0, 1.0, (60.0, 0.2, 4), p)
+    if measured_on is None:
+        assert r.reason is not None and r.reason.startswith("ambiguous"), r.reason
+    else:
+        assert r.reason is None and r.diag is not None
         assert f"{75.0 - 2 * measured_on:+.0f} mm away" in r.diag["decided_by"]

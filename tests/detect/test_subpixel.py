@@ -12,17 +12,21 @@ from formcheck.imaging.transfer import resolve
 from formcheck.synth import Deviations, generate
 
 
-def test_a_coarse_line_a_little_off_in_angle_still_finds_its_edge(design, camera):
-    """The coarse search's angle is good to a step over the side: its line may stand more than the
-    fine window off the edge at the side's ends, and the fit still follows the edge (it stays within
-    the window at the middle), to the same line as from an exact start."""
+def _top_side(design, camera):
+    """An ideal scene and its first side: (scene, params, plane z, gsd, fine half-window, band, middle u)."""
     sc = generate(design, camera, Deviations())
     p = GuidedParams()
     z = edge_height_mm(design)
     gsd = camera.gsd_mm([*design.outline.corners_mm.mean(axis=0), z])
-    h = fine_halfwidth_mm(gsd, p)
     band = contour_bands(design.outline)[0]
-    um = 0.5 * band.length
+    return sc, p, z, gsd, fine_halfwidth_mm(gsd, p), band, 0.5 * band.length
+
+
+def test_a_coarse_line_a_little_off_in_angle_still_finds_its_edge(design, camera):
+    """The coarse search's angle is good to a step over the side: its line may stand more than the
+    fine window off the edge at the side's ends, and the fit still follows the edge (it stays within
+    the window at the middle), to the same line as from an exact start."""
+    sc, p, z, gsd, h, band, um = _top_side(design, camera)
 
     def fit(line, sign):
         img = FineImage(sc.image, resolve(camera.transfer, sc.image.dtype), camera, {})
@@ -43,13 +47,7 @@ def test_a_coarse_line_a_little_off_in_angle_still_finds_its_edge(design, camera
 def test_an_edge_already_fitted_is_not_fitted_again_from_a_nearby_line(design, camera):
     """A coarse line within half the fine window of an edge already fitted (the width pass's outer
     edge, asked for again with the finer width) gets that fit; one farther off is fitted anew."""
-    sc = generate(design, camera, Deviations())
-    p = GuidedParams()
-    z = edge_height_mm(design)
-    gsd = camera.gsd_mm([*design.outline.corners_mm.mean(axis=0), z])
-    h = fine_halfwidth_mm(gsd, p)
-    band = contour_bands(design.outline)[0]
-    um = 0.5 * band.length
+    sc, p, z, gsd, h, band, um = _top_side(design, camera)
     img = FineImage(sc.image, resolve(camera.transfer, sc.image.dtype), camera, {})
     sign = next(s for s in (1, -1) if fine_two_pass(img, band, z, gsd, Line(0.0, 0.0, um), s, p)[2] is not None)
     first = fine_two_pass(img, band, z, gsd, Line(0.0, 0.0, um), sign, p)

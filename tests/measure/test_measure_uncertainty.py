@@ -23,7 +23,8 @@ def test_propagate_quadratic_matches_the_jacobian_and_skips_exact_parameters():
     C = np.diag([0.04, 0.0])  # the second parameter is known exactly
     y, Cy, J = propagate(f, x, C)
     np.testing.assert_allclose(y, f(x))
-    np.testing.assert_allclose(J[:, 0], [2 * 1.5, 0.3, 0.0], atol=1e-6)
+    # forward differences: off by about a step (1e-6 of the value) relative, far below 1e-5
+    np.testing.assert_allclose(J[:, 0], [2 * 1.5, 0.3, 0.0], rtol=1e-5, atol=1e-9)
     np.testing.assert_array_equal(J[:, 1], 0.0)  # never differentiated: it contributes nothing
     np.testing.assert_allclose(Cy, np.outer(J[:, 0], J[:, 0]) * 0.04, atol=1e-9)
 

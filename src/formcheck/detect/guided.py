@@ -180,9 +180,9 @@ def _coarse_stage(img: FineImage, design: Design, gsd: float, p: GuidedParams, d
     evidence = {"outline": evidence_of("outline")}  # the box-outs once the width is known (below)
     width, width_src, tol = (float(width_design), "design", 2.0) if width_design else (None, None, 3.0)
     pairs = {c.id: opposite_sides(c.corners_mm) for c in design.contours}
-    learned = None
+    learned = fine_width = None
     if width is None:
-        width, learned = _width.learn_width(
+        width, learned, fine_width = _width.learn_width(
             img, evidence["outline"], bands_of["outline"], pairs["outline"], z_of["outline"], gsd, tol, kw, p
         )
         width_src = None if width is None else "learned from the sides where both top edges are seen"
@@ -193,7 +193,8 @@ def _coarse_stage(img: FineImage, design: Design, gsd: float, p: GuidedParams, d
         return (
             f"panel not found: no formwork edge along any side within ±{p.coarse_search_mm:g} mm of the design position"
         )
-    fine_width = _width.fine_width(img, bands_of["outline"], sections["outline"], z_of["outline"], gsd, p)
+    if learned is None:  # the learned width's sections were measured finely as they were chosen
+        fine_width = _width.fine_width(img, bands_of["outline"], sections["outline"], z_of["outline"], gsd, p)
     if fine_width is not None and (width is None or abs(fine_width[0] - width) > 1.5):
         # the coarse width was a few millimetres off: choose again with the measured one
         width, tol = fine_width[0], 2.0

@@ -89,10 +89,15 @@ def _by_fine_fits(
     (:func:`_not_one_profile`); else it stays ambiguous."""
     if alt.line is None or sec.line is None:  # a bug: choose() gives an alternative only to a line
         raise RuntimeError("_by_fine_fits: an explanation without its line")
-    mine = _measure_section(
-        img, band, replace(sec, ambiguous=None, runner_up=0.0), face, z, gsd, gsd_foot, width, p, dict(d)
-    )
-    other = _measure_section(img, band, replace(alt, runner_up=0.0), face, z, gsd, gsd_foot, width, p, {})
+
+    def measured(s: Section, dd: dict) -> SideResult:  # an explanation of the other sign than forced is none
+        refused = _polarity_refusal(s, p)
+        if refused is not None:
+            return SideResult(refused, diag={**dd, "other_polarity": True})
+        return _measure_section(img, band, s, face, z, gsd, gsd_foot, width, p, dd)
+
+    mine = measured(replace(sec, ambiguous=None, runner_up=0.0), dict(d))
+    other = measured(replace(alt, runner_up=0.0), {})
     apart = alt.line.v0 - sec.line.v0
     for a, b, dv in ((mine, other, apart), (other, mine, -apart)):
         no = _not_one_profile(b)
@@ -112,10 +117,11 @@ def _one_profile(res: SideResult) -> bool:
 
 def _not_one_profile(res: SideResult) -> str | None:
     """Why an explanation's edges cannot be one profile's (refused by :func:`_height_mismatch`, or two top
-    edges farther from the width than twice what one profile's may be), or None. (The foot and outer
+    edges farther from the width than twice what one profile's may be, or of the other sign than a
+    forced polarity), or None. (The foot and outer
     edge's own check, at once the limit, is a fine one: here it counts at twice the limit too.)"""
     dg = res.diag or {}
-    if dg.get("not_one_face"):
+    if dg.get("not_one_face") or dg.get("other_polarity"):
         return res.reason
     gap = dg.get("width_gap")
     if gap is not None and abs(gap[0]) > 2.0 * gap[1]:
@@ -215,6 +221,11 @@ def _refusal(sec: Section, p: GuidedParams) -> str | None:
     amb = _ambiguity(sec, p)
     if amb is not None:
         return amb
+    return _polarity_refusal(sec, p)
+
+
+def _polarity_refusal(sec: Section, p: GuidedParams) -> str | None:
+    """Why the section's inner top edge cannot be the side's when the polarity is forced, or None."""
     forced = {"rising": 1, "falling": -1}.get(p.polarity)
     if forced is not None and sec.polarity.get("top") != forced:
         return f"its inner top edge does not step the forced way ({p.polarity})"

@@ -22,8 +22,9 @@ CONFIRM_WIDTH_STD_MM = 1.0
 
 
 def learn_width(img: FineImage, evidence: list, bands: list, pairs: list, z, gsd, tol: float, kw: dict, p):
-    """The profile width and the outline's sections chosen with it: ``(width, sections)``, or
-    ``(None, None)`` when no two sides show an outer top edge.
+    """The profile width, the outline's sections chosen with it and its fine measurement (that of
+    :func:`fine_width`, None when not confirmed): ``(width, sections, fine)``, or ``(None, None,
+    None)`` when no two sides show an outer top edge.
 
     The widths of :func:`width_candidates` are tried best first, each with every proposal (also the
     outer top edges whose inner top edge has no contrast); the first that the fine fits confirm
@@ -35,22 +36,22 @@ def learn_width(img: FineImage, evidence: list, bands: list, pairs: list, z, gsd
     edges one where the width cannot be the inner face's image (:func:`_told_from_the_face`)."""
     cands = width_candidates(evidence)
     if not cands:
-        return None, None
+        return None, None, None
     reach = step_windows_mm(evidence[0].samples.dv)[1]  # how far off the edge a coarse width can stand
     first = None
     for w in cands:
         secs = choose_all({"outline": evidence}, {"outline": pairs}, w, tol, kw)["outline"]
-        first = first or (w, secs)
+        fine = fine_width(img, bands, secs, z, gsd, p)
+        first = first or (w, secs, fine)
         if len(cands) == 1:
             break
-        fine = fine_width(img, bands, secs, z, gsd, p)
         if (
             fine is not None
             and fine[1] <= CONFIRM_WIDTH_STD_MM
             and abs(fine[0] - w) <= reach
             and _told_from_the_face(evidence, secs, w, reach, p)
         ):
-            return w, secs
+            return w, secs, fine
     return first
 
 

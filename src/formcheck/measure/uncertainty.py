@@ -26,7 +26,9 @@ K_COVERAGE = 2.0
 
 
 def propagate(f, x, cov_x, rel_step: float = 1e-6, abs_step: float = 1e-6):
-    """First-order propagation of a covariance through ``f`` by central differences.
+    """First-order propagation of a covariance through ``f`` by forward differences (a step of
+    ``rel_step`` of each value, at least ``abs_step``: the derivative is off by about a step's worth,
+    relative, far below what a covariance needs; central ones cost twice the evaluations).
 
     Parameters
     ----------
@@ -74,10 +76,8 @@ def jacobian(parts, x, cov_x, rel_step: float = 1e-6, abs_step: float = 1e-6):
                 continue
             h = max(abs(x[k]) * rel_step, abs_step)
             xp = x.copy()
-            xm = x.copy()
             xp[k] += h
-            xm[k] -= h
-            J[r : r + len(y), k] = (np.asarray(f(xp), float).ravel() - np.asarray(f(xm), float).ravel()) / (2 * h)
+            J[r : r + len(y), k] = (np.asarray(f(xp), float).ravel() - y) / h
         r += len(y)
     return np.concatenate(ys) if ys else np.zeros(0), J
 
