@@ -192,3 +192,49 @@ def test_a_forced_polarity_holds_for_a_side_the_fine_fits_decide(monkeypatch, fo
     else:
         assert r.reason is None and r.diag is not None
         assert f"{75.0 - 2 * measured_on:+.0f} mm away" in r.diag["decided_by"]
+
+
+ELSEWHERE = _res(outer_elsewhere=(6.5, 1.0))  # its outer top edge found 6.5 mm off the width, in the wide window
+
+
+def test_an_outer_edge_found_clearly_off_the_width_is_no_profile_of_this_width():
+    assert side._not_one_profile(ELSEWHERE) is not None
+    assert not side._one_profile(ELSEWHERE)
+
+
+@pytest.mark.parametrize(
+    "score, contrast, decides", [(1.21, 0.54, True), (2.5, 0.54, False), (1.6, 0.1, True), (1.9, 0.1, False)]
+)
+def test_a_side_its_misplaced_outer_edge_decided_is_ambiguous(score, contrast, decides):
+    """The coarse windows credited the near explanation with an outer top edge that the fine fit finds
+    6.5 mm off the width: where that edge's share of the score (at most 0.7 + 0.3 of its contrast to
+    0.5) is what set it above the other explanation (1.03), the side is ambiguous; where the near
+    one wins without it (a weak outer edge's share is smaller), it is measured as it was."""
+    sec = replace(_ambiguous(), ambiguous=None, score=score, runner_up=1.03, contrast={"top": 1.0, "outer": contrast})
+    why = side._outer_elsewhere(sec, sec.alternative, ELSEWHERE)
+    assert (why is not None) is decides
+    if decides:
+        assert why.startswith("ambiguous") and "+6.5 mm off the profile's width" in why and "+75 mm away" in why
+    assert side._outer_elsewhere(sec, sec.alternative, ONE_FACE) is None  # nothing found elsewhere
+
+
+@pytest.mark.parametrize("far, measured_on", [(ONE_FACE, 75.0), (LONE, None)])
+def test_a_side_decided_by_a_misplaced_outer_edge_goes_to_the_other_explanation_if_it_is_a_profile(
+    monkeypatch, far, measured_on
+):
+    """Such a side is decided by the fine fits of both explanations: the near one, its outer edge
+    clearly off the width, is no profile of this width; the far one is measured if its own edges make
+    one profile, else the side stays ambiguous, with the misplaced edge as the reason."""
+    got = {0.0: ELSEWHERE, 75.0: far}
+
+    def fake(img, band, sec, *a):
+        return got[sec.line.v0]
+
+    monkeypatch.setattr(side, "_measure_section", fake)
+    sec = replace(_ambiguous(), ambiguous=None, score=1.21, runner_up=0.9, contrast={"top": 1.0, "outer": 0.54})
+    band = Band(np.zeros(2), np.array([1.0, 0.0]), np.array([0.0, -1.0]), 3000.0)
+    r = side.measure_side(None, band, sec, (-40.0, 30.0), -200.0, 1.0, 1.0, (60.0, 0.2, 4), GuidedParams())
+    if measured_on is None:
+        assert r.reason is not None and "off the profile's width" in r.reason
+    else:
+        assert r.reason is None and "-75 mm away" in r.diag["decided_by"]  # the near one, refused

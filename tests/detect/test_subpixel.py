@@ -56,3 +56,25 @@ def test_an_edge_already_fitted_is_not_fitted_again_from_a_nearby_line(design, c
     far = fine_two_pass(img, band, z, gsd, Line(0.8 * h, 0.0, um), sign, p)
     assert far[2] is not first[2]
     assert abs((far[2]["beta"] - first[2]["beta"]) @ [1.0, um]) < 0.05  # the same edge, fitted again
+
+
+def test_an_outer_edge_a_wrong_width_misses_is_found_in_the_wide_window(design, camera):
+    """On an ideal scene (profile 60 mm wide), a section whose width is 1.5 fine windows too wide puts
+    its outer top edge that far beyond the real one, outside the normal window: the wide window finds
+    it, and its gap from the inner top edge says how far off (``side._outer_off``); with the right
+    width there is no gap to report."""
+    from formcheck.detect import side
+    from formcheck.detect.combine import Fit
+    from formcheck.detect.crosssection import Section
+
+    sc, p, z, gsd, h, band, um = _top_side(design, camera)
+    off = 1.5 * h
+    img = FineImage(sc.image, resolve(camera.transfer, sc.image.dtype), camera, {})
+    top = {s: fine_two_pass(img, band, z, gsd, Line(0.0, 0.0, um), s, p) for s in (1, -1)}
+    s_top = next(s for s, f in top.items() if f[2] is not None)
+    s_out = next(s for s in (1, -1) if fine_two_pass(img, band, z, gsd, Line(60.0, 0.0, um), s, p)[2] is not None)
+    sec = Section(Line(0.0, 0.0, um), {"top": s_top, "outer": s_out}, {"top": s_top, "outer": s_out}, width_mm=60.0)
+    clean = {"top": Fit(*top[s_top], z, gsd)}
+    gap = side._outer_off(img, band, sec, clean, z, gsd, (60.0 + off, 0.2, 4), p)
+    assert gap is not None and abs(gap[0] - off) < 0.2, (gap, off)
+    assert side._outer_off(img, band, sec, clean, z, gsd, (60.0, 0.2, 4), p) is None

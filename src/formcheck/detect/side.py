@@ -73,7 +73,34 @@ def measure_side(
         return _by_fine_fits(img, band, sec, sec.alternative, face, z, gsd, gsd_foot, width, p, why, d)
     if why is not None:
         return SideResult(why, diag=d)
-    return _measure_section(img, band, sec, face, z, gsd, gsd_foot, width, p, d)
+    res = _measure_section(img, band, sec, face, z, gsd, gsd_foot, width, p, dict(d))
+    why = None if sec.alternative is None else _outer_elsewhere(sec, sec.alternative, res)
+    if why is not None and sec.alternative is not None:
+        return _by_fine_fits(img, band, sec, sec.alternative, face, z, gsd, gsd_foot, width, p, why, d)
+    return res
+
+
+def _outer_elsewhere(sec: Section, alt: Section, res: SideResult) -> str | None:
+    """Why a measured side is ambiguous after all: the outer top edge the coarse search credited to
+    its cross-section stands, finely, clearly off the profile's width from its measured edge (more
+    than twice what one profile's two edges may; :func:`_not_one_profile`), and that edge's share of
+    the score is what set it above the other explanation; else None.
+
+    The coarse windows reach millimetres either way, so they can credit an explanation with an edge
+    standing that far from where its profile puts it (the top edge behind the inner face's image,
+    taken for the outer top edge of a profile one parallax short); the fine fit finds where it is."""
+    gap = (res.diag or {}).get("outer_elsewhere")
+    if res.reason is not None or gap is None or sec.line is None or alt.line is None:
+        return None
+    # the outer edge's share: at most 0.7 + 0.3 of its contrast to 0.5 (coarse._edge_terms, every column)
+    share = 0.7 + 0.3 * min(abs(sec.contrast.get("outer", 0.0)) / 0.5, 1.0)
+    if share < sec.score - sec.runner_up:
+        return None
+    return (
+        f"ambiguous: its outer top edge, which set it above another explanation {alt.line.v0 - sec.line.v0:+.0f} mm "
+        f"away (scores {sec.score:.2f} and {sec.runner_up:.2f}), stands {gap[0]:+.1f} mm off the profile's width "
+        f"from its measured edge (limit ±{2 * gap[1]:.1f} mm): another edge; not measured"
+    )
 
 
 def _by_fine_fits(
@@ -116,16 +143,17 @@ def _one_profile(res: SideResult) -> bool:
 
 
 def _not_one_profile(res: SideResult) -> str | None:
-    """Why an explanation's edges cannot be one profile's (refused by :func:`_height_mismatch`, or two top
-    edges farther from the width than twice what one profile's may be, or of the other sign than a
-    forced polarity), or None. (The foot and outer
-    edge's own check, at once the limit, is a fine one: here it counts at twice the limit too.)"""
+    """Why an explanation's edges cannot be one profile's (refused by :func:`_height_mismatch`; two top
+    edges farther from the width than twice what one profile's may be, the outer one also when found
+    only in the wide window, :func:`_outer_off`; or of the other sign than a forced polarity), or
+    None. (The foot and outer edge's own check, at once the limit, is a fine one: here it counts at
+    twice the limit too.)"""
     dg = res.diag or {}
     if dg.get("not_one_face") or dg.get("other_polarity"):
         return res.reason
-    gap = dg.get("width_gap")
-    if gap is not None and abs(gap[0]) > 2.0 * gap[1]:
-        return f"its edges stand {gap[0]:+.1f} mm off the profile's width from each other (limit ±{gap[1]:.1f} mm)"
+    for gap in (dg.get("width_gap"), dg.get("outer_elsewhere")):
+        if gap is not None and abs(gap[0]) > 2.0 * gap[1]:
+            return f"its edges stand {gap[0]:+.1f} mm off the profile's width from each other (limit ±{gap[1]:.1f} mm)"
     return None
 
 
@@ -154,6 +182,10 @@ def _measure_section(img, band, sec: Section, face, z, gsd, gsd_foot, width, p: 
     if not clean:
         f0 = next(iter(fits.values()))
         return SideResult(fit_problem(f0.as_tuple(), p), stats=fit_stats(f0.fit, len(f0.u)), diag=d)
+    if "outer" in roles and "outer" not in clean and ("top" in clean or "foot" in clean):
+        off = _outer_off(img, band, sec, clean, z, gsd, width, p)
+        if off is not None:
+            d["outer_elsewhere"] = off
     hgt = _height(img, band, clean, face, z, p)
     gap = None  # the top edge's (else the foot's) stand from the outer edge less the width
     if "outer" in clean and width is not None and ("top" in clean or "foot" in clean):
@@ -186,6 +218,19 @@ def _measure_section(img, band, sec: Section, face, z, gsd, gsd_foot, width, p: 
     P3 = band.start + f.u[inl][:, None] * band.d + f.v[inl][:, None] * band.m
     pts = img.camera.project(to_3d(P3[:: max(1, len(P3) // 400)], f.z))
     return SideResult(None, beta, cov, fit_stats(fit, len(f.u)), ends, pts, tuple(notes), d)
+
+
+def _outer_off(img, band, sec: Section, clean: dict, z, gsd, width, p) -> tuple | None:
+    """Where the outer top edge, not found in the normal window, stands in the wide one: its
+    :func:`width_gap` from the measured top edge (else the foot) when that is clearly more than one
+    profile's edges may disagree (twice the limit), else None."""
+    line = sec.line.shifted(width[0])  # type: ignore[union-attr]  # measured sections have their line
+    u, v, fit = fine_two_pass(img, band, z, gsd, line, sec.polarity["outer"], p, wide=True)
+    if fit is None or fit_problem((u, v, fit, z, gsd), p) is not None:
+        return None
+    role = "top" if "top" in clean else "foot"
+    gap = width_gap({**clean, "outer": Fit(u, v, fit, z, gsd)}, role, 0.5 * band.length, gsd, width, p)
+    return gap if abs(gap[0]) > 2.0 * gap[1] else None
 
 
 def _height(img: FineImage, band: Band, clean: dict, face, z, p: GuidedParams) -> dict | None:
