@@ -24,8 +24,8 @@ def test_the_width_is_the_first_candidate_the_fine_fits_confirm(monkeypatch):
     assert cands[0] < 40.0 and any(50.0 <= c <= 65.0 for c in cands), cands
     fine = fine_width_on_known_edges()
     monkeypatch.setattr(width, "fine_width", fine)
-    w, secs, _ = width.learn_width(None, evs, [None] * 4, [(0, 2), (1, 3)], -200.0, 1.0, 3.0, KW, P)
-    assert w is not None and 50.0 <= w <= 65.0, w
+    w, secs, _, ok = width.learn_width(None, evs, [None] * 4, [(0, 2), (1, 3)], -200.0, 1.0, 3.0, KW, P)
+    assert w is not None and 50.0 <= w <= 65.0 and ok, w
     got = fine(None, None, secs, None, None, None)
     assert got is not None and abs(got[0] - 60.0) < 0.5, got
     secs = choose_all({"outline": evs}, {"outline": [(0, 2), (1, 3)]}, got[0], 2.0, KW)["outline"]
@@ -41,8 +41,8 @@ def test_a_width_the_sides_disagree_on_is_not_confirmed(monkeypatch):
     to another edge by a width nothing confirmed)."""
     evs = sides()
     monkeypatch.setattr(width, "fine_width", fine_width_on_known_edges(spread=4.0))
-    w, _, _ = width.learn_width(None, evs, [None] * 4, [(0, 2), (1, 3)], -200.0, 1.0, 3.0, KW, P)
-    assert w == width_candidates(evs)[0]
+    w, _, _, ok = width.learn_width(None, evs, [None] * 4, [(0, 2), (1, 3)], -200.0, 1.0, 3.0, KW, P)
+    assert w == width_candidates(evs)[0] and not ok
 
 
 def test_a_width_seen_only_where_it_is_the_inner_face_is_not_confirmed():

@@ -16,7 +16,16 @@ import numpy as np
 from .bands import Line, SideSamples
 from .linefit import wls_line
 
-__all__ = ["Proposal", "SideEvidence", "BandSums", "gather", "with_outer_proposals", "WIDTH_STEP", "step_windows_mm"]
+__all__ = [
+    "Proposal",
+    "SideEvidence",
+    "BandSums",
+    "gather",
+    "with_outer_proposals",
+    "WIDTH_STEP",
+    "edge_weight",
+    "step_windows_mm",
+]
 
 
 # ------------------------------------------------------------------ lines in a band
@@ -297,7 +306,13 @@ def _edge_terms(step: np.ndarray, agree: np.ndarray, min_contrast: float) -> np.
     along the whole side, whatever its contrast (a glossy top may be barely brighter than its
     face), 0 when it is not."""
     ok = np.isfinite(step) & (np.abs(np.nan_to_num(step)) >= min_contrast) & (agree >= 0.5)
-    return np.where(ok, agree * (0.7 + 0.3 * np.minimum(np.abs(np.nan_to_num(step)) / 0.5, 1.0)), 0.0)
+    return np.where(ok, agree * edge_weight(np.nan_to_num(step)), 0.0)
+
+
+def edge_weight(step):
+    """What an edge seen along the whole side adds to a proposal's score (``_edge_terms`` with every
+    column agreeing): 0.7, and up to 0.3 more for its contrast (log light) up to 0.5."""
+    return 0.7 + 0.3 * np.minimum(np.abs(step) / 0.5, 1.0)
 
 
 def _propose_all(

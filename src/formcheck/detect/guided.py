@@ -182,10 +182,16 @@ def _coarse_stage(img: FineImage, design: Design, gsd: float, p: GuidedParams, d
     pairs = {c.id: opposite_sides(c.corners_mm) for c in design.contours}
     learned = fine_width = None
     if width is None:
-        width, learned, fine_width = _width.learn_width(
+        got = _width.learn_width(
             img, evidence["outline"], bands_of["outline"], pairs["outline"], z_of["outline"], gsd, tol, kw, p
         )
-        width_src = None if width is None else "learned from the sides where both top edges are seen"
+        width, learned, fine_width = got.width, got.sections, got.fine
+        width_src = (
+            None
+            if width is None
+            else "learned from the sides where both top edges are seen"
+            + ("" if got.confirmed else ", not confirmed by the fine fits (the coarse ranking's best)")
+        )
     sections = {"outline": learned} if learned is not None else choose_all(evidence, pairs, width, tol, kw)
     diag["profile_width_mm"] = width
     diag["profile_width_source"] = width_src

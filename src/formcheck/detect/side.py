@@ -14,6 +14,7 @@ import numpy as np
 
 from ..geometry import to_3d
 from .bands import Band
+from .coarse import edge_weight
 from .combine import Fit, combine, edge_on_pull_px, fit_stats, local_effects, lone_check, profile_height, width_gap
 from .crosssection import ROLE_NAMES, Section
 from .params import GuidedParams
@@ -92,9 +93,7 @@ def _outer_elsewhere(sec: Section, alt: Section, res: SideResult) -> str | None:
     gap = (res.diag or {}).get("outer_elsewhere")
     if res.reason is not None or gap is None or sec.line is None or alt.line is None:
         return None
-    # the outer edge's share: at most 0.7 + 0.3 of its contrast to 0.5 (coarse._edge_terms, every column)
-    share = 0.7 + 0.3 * min(abs(sec.contrast.get("outer", 0.0)) / 0.5, 1.0)
-    if share < sec.score - sec.runner_up:
+    if float(edge_weight(sec.contrast.get("outer", 0.0))) < sec.score - sec.runner_up:  # it did not decide
         return None
     return (
         f"ambiguous: its outer top edge, which set it above another explanation {alt.line.v0 - sec.line.v0:+.0f} mm "

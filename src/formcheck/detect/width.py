@@ -4,6 +4,8 @@ fits, and measured finely (``docs/detector.md``, step 4 of the cross-section).
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numpy as np
 
 from .bands import Band
@@ -12,7 +14,7 @@ from .crosssection import Section, choose_all, width_candidates
 from .linefit import mid_var
 from .subpixel import FineImage, fine_two_pass, fit_problem
 
-__all__ = ["CONFIRM_WIDTH_STD_MM", "learn_width", "fine_width"]
+__all__ = ["CONFIRM_WIDTH_STD_MM", "Learned", "learn_width", "fine_width"]
 
 
 #: A learned profile width is confirmed when the sides' fine widths agree to this (mm, one profile's
@@ -21,37 +23,47 @@ __all__ = ["CONFIRM_WIDTH_STD_MM", "learn_width", "fine_width"]
 CONFIRM_WIDTH_STD_MM = 1.0
 
 
+class Learned(NamedTuple):
+    """What :func:`learn_width` found: the width (mm) and the outline's sections chosen with it (None,
+    None when no two sides show an outer top edge), its fine measurement (:func:`fine_width`'s, or
+    None), and whether the fine fits confirmed it."""
+
+    width: float | None
+    sections: list | None
+    fine: tuple | None
+    confirmed: bool
+
+
 def learn_width(img: FineImage, evidence: list, bands: list, pairs: list, z, gsd, tol: float, kw: dict, p):
-    """The profile width, the outline's sections chosen with it and its fine measurement (that of
-    :func:`fine_width`, None when not confirmed): ``(width, sections, fine)``, or ``(None, None,
-    None)`` when no two sides show an outer top edge.
+    """The profile width, the outline's sections chosen with it and its fine measurement: a
+    :class:`Learned`.
 
     The widths of :func:`width_candidates` are tried best first, each with every proposal (also the
     outer top edges whose inner top edge has no contrast); the first that the fine fits confirm
-    wins, else the first. Confirmed: both top edges of at least two sides found, straight, along
-    the side (:func:`fine_width`); the sides agreeing on the width to ``CONFIRM_WIDTH_STD_MM`` (one
-    rolled profile stock; two sides that "agree" on a width millimetres apart measured two
-    different things); that width within the step windows' reach of the candidate (a fine fit
-    that found its edge farther away found another one); and one of the sides that show both top
-    edges one where the width cannot be the inner face's image (:func:`_told_from_the_face`)."""
+    wins, else the first (unconfirmed, and said so). Confirmed: both top edges of at least two
+    sides found, straight, along the side (:func:`fine_width`); the sides agreeing on the width to
+    ``CONFIRM_WIDTH_STD_MM`` (one rolled profile stock; two sides that "agree" on a width
+    millimetres apart measured two different things); that width within the step windows' reach
+    of the candidate (a fine fit that found its edge farther away found another one); and one of
+    the sides that show both top edges one where the width cannot be the inner face's image
+    (:func:`_told_from_the_face`)."""
     cands = width_candidates(evidence)
     if not cands:
-        return None, None, None
+        return Learned(None, None, None, False)
     reach = step_windows_mm(evidence[0].samples.dv)[1]  # how far off the edge a coarse width can stand
     first = None
     for w in cands:
         secs = choose_all({"outline": evidence}, {"outline": pairs}, w, tol, kw)["outline"]
         fine = fine_width(img, bands, secs, z, gsd, p)
-        first = first or (w, secs, fine)
-        if len(cands) == 1:
-            break
-        if (
+        confirmed = (
             fine is not None
             and fine[1] <= CONFIRM_WIDTH_STD_MM
             and abs(fine[0] - w) <= reach
             and _told_from_the_face(evidence, secs, w, reach, p)
-        ):
-            return w, secs, fine
+        )
+        if confirmed:
+            return Learned(w, secs, fine, True)
+        first = first or Learned(w, secs, fine, False)
     return first
 
 
