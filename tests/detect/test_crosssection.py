@@ -7,7 +7,7 @@ from dataclasses import replace
 import numpy as np
 from bandkit import CLEAR, DV, KW, P, band, evidence
 
-from formcheck.detect.coarse import step_windows_mm
+from formcheck.detect.coarse import _propose_all, gather, step_windows_mm, with_outer_proposals
 from formcheck.detect.crosssection import choose, choose_all
 
 
@@ -83,8 +83,6 @@ def test_one_line_alone_is_not_taken_for_either_top_edge():
 def test_the_outer_proposals_score_only_the_widths_they_are_chosen_with():
     """``with_outer_proposals`` scores the grid's widths near the width it is given only: each new
     proposal's score with that width is the one the whole grid gives, and fewer widths are kept."""
-    from formcheck.detect.coarse import _propose_all, with_outer_proposals
-
     rng = np.random.default_rng(5)
     ev = evidence(band(CLEAR, rng))
     for width, tol in ((60.0, 2.0), (47.0, 3.0), (132.0, 2.0)):
@@ -97,3 +95,16 @@ def test_the_outer_proposals_score_only_the_widths_they_are_chosen_with():
         for q, f in zip(new, full):
             assert len(q.widths) < len(f.widths)
             assert q.score(width, tol) == f.score(width, tol)
+
+
+def test_a_grid_of_one_width_counts_it_within_the_tolerance_only():
+    """With one width tried (a design's width on a coarse band), a width counts as it within ±tol, not
+    within half a step of a grid that has none, with or without the outer proposals' restriction."""
+    kw = {**KW, "width_range_mm": (60.0, 61.0)}  # one width on a 1.5 mm band: 60
+    S = evidence(band(CLEAR, np.random.default_rng(6))).samples
+    ev = gather(S, max_angle_deg=P.max_angle_deg, min_support=0.8 * P.min_fraction_seen, parallax_mm=None, **kw)
+    grown = with_outer_proposals(ev, 60.0, tol=1.0, **kw)
+    for q in grown.proposals:
+        assert len(q.widths) <= 1 and q.width_step == 0.0
+        assert q.score(61.5, 1.0)[1] is None  # 1.5 mm off, beyond the tolerance
+        assert len(q.widths) == 0 or q.score(60.5, 1.0)[1] == 60.0

@@ -18,7 +18,7 @@ from scipy import ndimage
 from ..geometry import to_3d
 from .bands import coarse_step_mm, log_light, project_along
 from .circlefit import fit_circle
-from .coarse import step_windows_mm
+from .coarse import edge_weight, step_windows_mm
 from .params import GuidedParams
 from .subpixel import FineImage
 
@@ -214,12 +214,12 @@ def _score(img: FineImage, c, r, z, dv, p: GuidedParams) -> tuple:
     sg = np.sign(s_top)
     ok = (np.abs(s_top) >= p.min_contrast) & (np.sign(s_far) == sg) & (np.abs(s_far) >= 0.5 * np.abs(s_top))
     ok &= _at_edge(L, t, dv, p.min_contrast) & (sg == {"rising": 1, "falling": -1}.get(p.polarity, sg))
-    score = float(np.mean(np.where(ok, 0.7 + 0.3 * np.minimum(np.abs(s_top) / 0.5, 1.0), 0.0)))
+    score = float(np.mean(np.where(ok, edge_weight(s_top), 0.0)))
     vis = a + 2 * dv <= P
     if np.any(vis):
         L0 = ray_light(img, c, r, t, theta[vis], 0.0)
         s_f = np.nan_to_num(_steps(L0, t, a, np.minimum(b, P[vis] - a), a, b))
         hit = (np.abs(s_f) >= p.min_contrast) & _at_edge(L0, t, dv, p.min_contrast)
-        score += float(np.sum(np.where(hit, 0.7 + 0.3 * np.minimum(np.abs(s_f) / 0.5, 1.0), 0.0)) / len(theta))
+        score += float(np.sum(np.where(hit, edge_weight(s_f), 0.0)) / len(theta))
     smooth = ndimage.uniform_filter1d(np.where(ok, sg, 0.0), 5, mode="wrap")
     return score, theta, np.where(np.abs(smooth) >= 0.4, np.sign(smooth), 0.0)

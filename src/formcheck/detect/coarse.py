@@ -174,7 +174,7 @@ class Proposal:
     outer_weight: np.ndarray  # outer edge's term minus the plain-top-face penalty, per width
 
     prior: float = 0.0  # placement prior (<= 0): the panel stands near its design position
-    width_step: float = 0.0  # the grid's step (mm): ``widths`` may hold only a part of the grid
+    width_step: float = 0.0  # the grid's step (mm; 0 for a grid of one): ``widths`` may hold a part of it
 
     def score(self, width: float | None, tol: float) -> tuple[float, float | None, float]:
         """(score, width used, outer step) with the width within ±tol of ``width`` (any when None).
@@ -347,8 +347,9 @@ def _propose_all(
         base = base + _edge_terms(s_f, ag_f[:, 0], min_contrast)
     # the outer top edge, for every width
     widths = np.arange(width_range[0], width_range[1] + 1e-9, WIDTH_STEP * dv)
+    step = WIDTH_STEP * dv if len(widths) > 1 else 0.0  # a grid of one width: within tol only
     if near is not None:
-        widths = widths[near_width(widths, near[0], near[1], WIDTH_STEP * dv)]
+        widths = widths[near_width(widths, near[0], near[1], step)]
     s_o, ag_o = top.steps(B, widths, a, np.minimum(b, widths - a), b)
     wgt = _edge_terms(s_o, ag_o, min_contrast)
     # edges inside the top face (between the two top edges, clear of both): the running maximum
@@ -371,5 +372,5 @@ def _propose_all(
             contrast["foot"] = float(s_f[k])
         # the panel is placed near its design position: a weak prior, 0.5 at the search's end
         prior = -0.5 * (ln.v0 / ev.search_mm) ** 2
-        out.append(Proposal(ln, float(base[k]), contrast, widths, s_o[k], wgt[k] - pen[k], prior, WIDTH_STEP * dv))
+        out.append(Proposal(ln, float(base[k]), contrast, widths, s_o[k], wgt[k] - pen[k], prior, step))
     return out

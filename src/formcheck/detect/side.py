@@ -152,7 +152,9 @@ def _not_one_profile(res: SideResult) -> str | None:
         return res.reason
     for gap in (dg.get("width_gap"), dg.get("outer_elsewhere")):
         if gap is not None and abs(gap[0]) > 2.0 * gap[1]:
-            return f"its edges stand {gap[0]:+.1f} mm off the profile's width from each other (limit ±{gap[1]:.1f} mm)"
+            return (
+                f"its edges stand {gap[0]:+.1f} mm off the profile's width from each other (limit ±{2 * gap[1]:.1f} mm)"
+            )
     return None
 
 

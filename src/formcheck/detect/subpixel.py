@@ -154,8 +154,8 @@ def fine_two_pass(img: FineImage, band, z, gsd, line: Line, s: int, p: GuidedPar
     first pass's line. ``wide``: the fitted line may stand as far from the coarse one as the wide
     window reaches (the width pass, whose coarse outer line carries the coarse width's error), else
     only the normal window. Results are kept in ``img.fine_cache`` (the width pass and the side's
-    measurement fit the same edges), and an edge already fitted from a coarse line within half the
-    window of this one is taken as it is (:func:`_same_edge`)."""
+    measurement fit the same edges), and an edge already fitted whose line lies within half the
+    window of this coarse line is taken as it is (:func:`_same_edge`)."""
     h = fine_halfwidth_mm(gsd, p)
     h1 = max(2 * h, 8.0)
     edge = (band.start.tobytes(), band.d.tobytes(), float(z), s)
@@ -182,8 +182,10 @@ def fine_two_pass(img: FineImage, band, z, gsd, line: Line, s: int, p: GuidedPar
 
 def _same_edge(fitted, band: Band, line: Line, tol: float):
     """The fit, among ``fitted`` (fits of one band's edges on one plane, of one sign), whose line lies
-    within ``tol`` (mm) of ``line`` all along the side, or None: fitting from ``line`` would search
-    the same pixels and end, centred on that edge, on the same points."""
+    within ``tol`` (mm) of ``line`` all along the side, or None: that edge lies well inside the window
+    a fit from ``line`` would search, and its passes would end, centred on it, on nearly the same
+    points. (A stronger edge of the same sign up to ``tol`` beyond the first fit's window, which a
+    fresh fit might take instead, is not looked for.)"""
     ends = np.array([0.0, band.length])
     for hit in fitted:
         fit = hit[2]
