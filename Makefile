@@ -6,7 +6,7 @@ STAMP := $(VENV)/.installed
 
 .PHONY: install demo test lint fuzz bench validate clean system-deps station-bench station-shots
 
-$(STAMP): pyproject.toml
+$(STAMP): pyproject.toml setup.py src/formcheck/detect/_kernels.pyx
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/pip install --quiet --upgrade pip
 	$(BIN)/pip install --quiet -e ".[test]"

@@ -4,7 +4,8 @@ robust fit through clutter."""
 import numpy as np
 import pytest
 
-from formcheck.detect.linefit import initial_line, robust_line, wls_line
+from formcheck.detect._kernels import tukey_irls
+from formcheck.detect.linefit import robust_line, wls_line
 
 
 @pytest.mark.parametrize("seed", range(5))
@@ -69,7 +70,7 @@ def test_robust_line_uses_only_ok_points_and_needs_five():
 def test_initial_line_follows_the_majority():
     u = np.linspace(0, 3000, 600)
     v = np.where((u > 1000) & (u < 2200), 6.0, 0.0)  # 40 % of the side stands 6 mm off
-    beta = initial_line(u, v, tol=0.5)
+    beta, _, _ = tukey_irls(u, v, 0.05, 0.5, n_iter=0)  # the starting line alone
     np.testing.assert_allclose(beta, [0.0, 0.0], atol=1e-9)
 
 

@@ -13,8 +13,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ._kernels import band_steps, column_peaks, hough_lines
 from .bands import Line, SideSamples
-from .linefit import wls_line
 
 __all__ = [
     "Proposal",
@@ -29,25 +29,6 @@ __all__ = [
 
 
 # ------------------------------------------------------------------ lines in a band
-def _column_peaks(G: np.ndarray, thr: float, k: int = 8):
-    """Up to k local maxima of |G| per column above thr: (row (float), col, signed value)."""
-    A = np.abs(G)
-    Am, A0, Ap = A[:-2], A[1:-1], A[2:]
-    cand = np.where((Am < A0) & (Ap <= A0) & (thr < A0), A0, -np.inf)
-    k = min(k, cand.shape[0])
-    top = np.argpartition(-np.ascontiguousarray(cand.T), k - 1, axis=1)[:, :k].T  # (k, Nu)
-    c = np.broadcast_to(np.arange(cand.shape[1]), top.shape)
-    val = cand[top, c]
-    keep = np.isfinite(val)
-    r, c = top[keep], c[keep]
-    if len(r) == 0:
-        return np.zeros(0), np.zeros(0, int), np.zeros(0)
-    a, b, cc = Am[r, c], A0[r, c], Ap[r, c]
-    den = a - 2 * b + cc
-    off = np.where(den < 0, 0.5 * (a - cc) / np.where(den < 0, den, -1), 0.0)
-    return r + 1 + np.clip(off, -0.5, 0.5), c, G[1:-1][r, c]
-
-
 def _lines(
     L: np.ndarray,
     u: np.ndarray,
@@ -60,9 +41,15 @@ def _lines(
     n_max: int = 12,
 ) -> list[tuple[Line, float]]:
     """Straight lines in a band (Hough vote over angle and offset of the column peaks of the
-    log-light derivative, either sign): up to ``n_max`` ``(line, support)`` pairs, strongest first."""
-    G = np.diff(L, axis=0)  # per dv, located at v[:-1] + dv/2
-    rr, cc, _ = _column_peaks(G, thr)
+    log-light derivative, either sign): up to ``n_max`` ``(line, support)`` pairs, strongest first.
+
+    The peaks: up to 8 local maxima of the derivative's size per column, above ``thr``
+    (:func:`formcheck.detect._kernels.column_peaks`). The vote
+    (:func:`formcheck.detect._kernels.hough_lines`): slopes a third of a step over the band's
+    length apart, offsets a step apart, summed over three; each line found is refitted to its points
+    and clears the offsets within 3 mm of it."""
+    G = np.ascontiguousarray(np.diff(L, axis=0), dtype=np.float32)  # per dv, located at v[:-1] + dv/2
+    rr, cc = column_peaks(G, float(thr), 8)
     Nu = len(u)
     if len(rr) < min_support * Nu:
         return []
@@ -72,31 +59,11 @@ def _lines(
     du_range = max(u[-1] - u[0], 1.0)
     ang_step = np.degrees(np.arctan(3.0 * dv / du_range))
     slopes = np.tan(np.radians(np.arange(-max_angle_deg, max_angle_deg + ang_step / 2, ang_step)))
-    V0 = v[0]
     nb = int((v[-1] - v[0]) / dv) + 2
-    off = v_pt[None, :] - uu[None, :] * slopes[:, None]
-    bins = np.floor((off - V0) / dv).astype(int)
-    okb = (bins >= 0) & (bins < nb)
-    ja = np.repeat(np.arange(len(slopes))[:, None], len(rr), axis=1)
-    acc = np.bincount(ja[okb] * nb + bins[okb], minlength=len(slopes) * nb).reshape(len(slopes), nb).astype(float)
-    acc = np.pad(acc, ((0, 0), (1, 1)))
-    acc = acc[:, :-2] + acc[:, 1:-1] + acc[:, 2:]
-    out = []
-    gap = int(np.ceil(3.0 / dv))
-    for _ in range(n_max):
-        j, b = np.unravel_index(int(np.argmax(acc)), acc.shape)
-        votes = acc[j, b]
-        if votes < min_support * Nu:
-            break
-        v0 = V0 + (b + 0.5) * dv
-        near = np.abs(v_pt - (v0 + uu * slopes[j])) < 2.0 * dv
-        if near.sum() >= 3 and np.ptp(uu[near]) > 0:
-            (v0r, sl), _ = wls_line(uu[near], v_pt[near], np.ones(int(near.sum())))
-        else:
-            v0r, sl = v0, slopes[j]
-        acc[:, max(0, b - gap) : b + gap + 1] = -1
-        out.append((Line(float(v0r), float(sl), u_c), float(votes / Nu)))
-    return out
+    found = hough_lines(
+        uu, v_pt, slopes, float(v[0]), float(dv), nb, float(min_support * Nu), n_max, int(np.ceil(3.0 / dv))
+    )
+    return [(Line(float(a), float(sl), u_c), float(votes / Nu)) for a, sl, votes in found]
 
 
 class BandSums:
@@ -114,40 +81,22 @@ class BandSums:
         self.nv = L.shape[0]
         # float32: the sums of a few hundred log levels keep 1e-4 of a step, far below min_contrast
         self.C = np.vstack([np.zeros((1, L.shape[1])), np.cumsum(L, axis=0)]).astype(np.float32)
-        self.Cf = self.C.ravel()
         # the rise to the next row, so that a look-up between rows reads two tables at one index
-        self.Df = np.vstack([np.diff(self.C, axis=0), np.zeros((1, L.shape[1]), np.float32)]).ravel()
-        self.cols = np.arange(L.shape[1])
-
-    def _integral(self, x: np.ndarray) -> np.ndarray:
-        """Integral of the band from its first row's lower edge to row position x (..., Nu)."""
-        y = np.clip(x + np.float32(0.5), 0.0, self.nv - 1e-3)
-        i0 = y.astype(np.intp)
-        f = y - i0
-        flat = i0 * self.C.shape[1] + self.cols  # row i0 + 1 <= nv always: C has nv + 1 rows
-        return np.take(self.Cf, flat) + f * np.take(self.Df, flat)
+        self.D = np.vstack([np.diff(self.C, axis=0), np.zeros((1, L.shape[1]), np.float32)])
 
     def steps(self, B: np.ndarray, t_mm, a_mm: float, b_in_mm, b_out_mm) -> tuple[np.ndarray, np.ndarray]:
         """Median step (level beyond minus level before) across lines at offsets ``t_mm`` from each
         line of ``B`` (rows per column, shape (n_lines, Nu)), with windows from ``a_mm`` to
         ``b_in_mm`` before and ``a_mm`` to ``b_out_mm`` beyond, and the fraction of columns that
         agree (same sign, at least half the size); shapes (n_lines, n_t). NaN where a window
-        leaves the band."""
+        leaves the band (the compiled :func:`formcheck.detect._kernels.band_steps`)."""
         t = np.atleast_1d(np.asarray(t_mm, float))
         dv = self.dv
         a = a_mm / dv
         bi = np.maximum(a + 1.0, np.broadcast_to(np.asarray(b_in_mm, float), t.shape) / dv)
         bo = np.maximum(a + 1.0, np.broadcast_to(np.asarray(b_out_mm, float), t.shape) / dv)
-        p = (B[:, None, :] + (t / dv)[None, :, None]).astype(np.float32)  # (n_l, n_t, Nu)
-        lo0 = p - bi[None, :, None]
-        hi1 = p + bo[None, :, None]
-        ok = (lo0.min(axis=2) >= -0.5) & (hi1.max(axis=2) <= self.nv - 0.5)
-        hi = (self._integral(hi1) - self._integral(p + a)) / (bo - a)[None, :, None]
-        lo = (self._integral(p - a) - self._integral(lo0)) / (bi - a)[None, :, None]
-        d = hi - lo
-        m = np.median(d, axis=2)
-        agree = np.mean((np.sign(d) == np.sign(m)[..., None]) & (np.abs(d) >= 0.5 * np.abs(m)[..., None]), axis=2)
-        return np.where(ok, m, np.nan), np.where(ok, agree, 0.0)
+        B = np.ascontiguousarray(B, dtype=float).reshape(-1, self.C.shape[1])
+        return band_steps(self.C, self.D, B, np.ascontiguousarray(t / dv), float(a), bi, bo)
 
 
 def fill_nan(L: np.ndarray) -> np.ndarray:

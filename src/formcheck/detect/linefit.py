@@ -1,5 +1,6 @@
 """Line fits of edge points: closed-form weighted least squares, and a robust (Tukey) fit that
-starts from the line through the majority of the points and reports a long stretch standing off it.
+starts from the line through the majority of the points and reports a long stretch standing off it
+(its iterations are compiled: :func:`formcheck.detect._kernels.tukey_irls`).
 
 Lines are ``v = a + b·u`` in a band's frame (mm; :mod:`formcheck.detect.bands`).
 """
@@ -8,9 +9,10 @@ from __future__ import annotations
 
 import numpy as np
 
+from ._kernels import tukey_irls
+
 __all__ = [
     "wls_line",
-    "initial_line",
     "robust_line",
     "tukey_weights",
     "neighbour_correlation",
@@ -28,29 +30,6 @@ def wls_line(x, y, w):
     b = (sw * sxy - sx * sy) / det
     a = (sy - b * sx) / sw
     return np.array([a, b]), np.array([[sxx, -sx], [-sx, sw]]) / det
-
-
-def initial_line(uu, vv, tol, n_seg: int = 6):
-    """A starting line that follows the majority of the points, not a compromise between two
-    stretches: through the medians of two of ``n_seg`` stretches of the side, the pair whose line
-    has the most points within ``tol``."""
-    m = len(uu) // n_seg
-    if m < 3:
-        return wls_line(uu, vv, np.ones_like(uu))[0]
-    med = np.column_stack(
-        [np.median(uu[: m * n_seg].reshape(n_seg, m), axis=1), np.median(vv[: m * n_seg].reshape(n_seg, m), axis=1)]
-    )
-    i, j = np.triu_indices(len(med), 1)
-    du = med[j, 0] - med[i, 0]
-    good = du != 0
-    if not np.any(good):
-        return wls_line(uu, vv, np.ones_like(uu))[0]
-    i, j, du = i[good], j[good], du[good]
-    b = (med[j, 1] - med[i, 1]) / du
-    a = med[i, 1] - b * med[i, 0]
-    counts = (np.abs(vv[None, :] - (a[:, None] + b[:, None] * uu[None, :])) < tol).sum(axis=1)
-    k = int(np.argmax(counts))
-    return np.array([a[k], b[k]])
 
 
 def tukey_weights(r, w, sig: float, it: int, floor: float, about_median: bool = False):
@@ -84,17 +63,10 @@ def robust_line(u, v, ok, gsd):
     if len(uu) < 5:
         return None
     floor = 0.05 * gsd
-    beta = initial_line(uu, vv, max(0.25 * gsd, 3 * floor))
-    w = np.ones_like(uu)
-    sig = floor
-    for it in range(8):
-        w_old = w
-        if it > 0:
-            beta, _ = wls_line(uu, vv, w)
-        r = vv - (beta[0] + beta[1] * uu)
-        w, sig = tukey_weights(r, w, sig, it, floor)  # the scale about the line, not the residuals' median
-        if it > 2 and np.max(np.abs(w - w_old)) < 1e-3:
-            break
+    # the starting line through the majority of the points, then the Tukey iterations (the scale
+    # about the line, not the residuals' median: tukey_weights's)
+    uu, vv = np.ascontiguousarray(uu, float), np.ascontiguousarray(vv, float)
+    beta, r, sig = tukey_irls(uu, vv, floor, max(0.25 * gsd, 3 * floor))
     inl = np.abs(r) < max(3.0 * sig, 0.25 * gsd)
     if inl.sum() < 5:
         return None

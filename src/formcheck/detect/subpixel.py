@@ -16,6 +16,7 @@ import numpy as np
 from ..camera import Camera
 from ..geometry import to_3d
 from ..imaging.transfer import Transfer, linearize
+from ._kernels import edge_peaks, window_grid
 from .bands import Band, Line, coarse_step_mm
 from .linefit import robust_line
 from .params import GuidedParams
@@ -77,32 +78,15 @@ def edge_points(
     pe = np.stack(
         [np.column_stack([np.interp(cols, knots, pk[k][:, 0]), np.interp(cols, knots, pk[k][:, 1])]) for k in (0, 1)]
     )
-    w = ((t + h) / (2 * h)).astype(np.float32)[None, :, None]
-    pix = pe[0].astype(np.float32)[:, None, :] * (1 - w) + pe[1].astype(np.float32)[:, None, :] * w  # (n_u, n_v, 2)
+    w = ((t + h) / (2 * h)).astype(np.float32)
+    px_x, px_y = window_grid(np.ascontiguousarray(pe[0]), np.ascontiguousarray(pe[1]), w)  # (n_u, n_v) each
     nrm = pe[1] - pe[0]
     nrm /= np.linalg.norm(nrm, axis=1, keepdims=True)
-    gx, gy, ok_px = sample_gradient(gray, tr, pix[..., 0], pix[..., 1], crops=crops)
-    g = s * (gx * nrm[:, None, 0] + gy * nrm[:, None, 1])  # grey levels per px, toward the formwork
+    gx, gy, ok_px = sample_gradient(gray, tr, px_x, px_y, crops=crops)
+    # the derivative toward the formwork (grey levels per px), its peak and the log-parabola's offset
+    pk_pos, gmax, interior = edge_peaks(gx, gy, nrm, s)
     good_col = np.all(ok_px, axis=1)
-    g = np.nan_to_num(g)
-    k = np.argmax(g, axis=1)
-    rows = np.arange(n_u)
-    gmax = g[rows, k]
-    interior = (k > 0) & (k < n_v - 1)
-    kk = np.clip(k, 1, n_v - 2)
-    gm, g0, gp = g[rows, kk - 1], g[rows, kk], g[rows, kk + 1]
-    pos = (gm > 0) & (gp > 0) & (g0 > 0)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        lm, l0, lp = np.log(np.where(pos, gm, 1)), np.log(np.where(pos, g0, 1)), np.log(np.where(pos, gp, 1))
-        den_log = lm - 2 * l0 + lp
-        den = gm - 2 * g0 + gp
-        off = np.where(
-            pos & (den_log < 0),
-            0.5 * (lm - lp) / np.where(den_log < 0, den_log, -1),
-            np.where(den < 0, 0.5 * (gm - gp) / np.where(den < 0, den, -1), 0.0),
-        )
-    off = np.clip(off, -0.5, 0.5)
-    t_edge = t[0] + (kk + off) * (t[1] - t[0])
+    t_edge = t[0] + pk_pos * (t[1] - t[0])
     # contrast gate: a real step of the expected sign, not much weaker than along the rest of the side
     med = np.median(gmax[good_col & interior]) if np.any(good_col & interior) else 0.0
     ok = good_col & interior & (gmax > 0) & (gmax >= 0.35 * med)

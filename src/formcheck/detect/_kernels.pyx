@@ -1,0 +1,602 @@
+# cython: language_level=3, boundscheck=False, wraparound=False, cdivision=True, initializedcheck=False
+"""Compiled inner loops of the guided detector.
+
+Each kernel is a pure function of arrays that does, element by element, what the NumPy it
+replaced did over whole arrays, without the temporaries: the same formulas, the same float32
+and float64 roundings where they matter (the band steps are bit-identical to their NumPy form;
+the others agree to the last bits of a sum's order). The NumPy forms are kept as the oracles of
+``tests/detect/test_kernels.py``.
+
+Built by ``pip install`` (Cython, a C compiler and the Python headers; see ``setup.py``), so a
+fresh process loads them with the module: no start-up cost.
+"""
+
+import numpy as np
+
+from libc.math cimport NAN, fabs, log, floor, ceil
+from libc.stdlib cimport malloc, free
+
+
+# ------------------------------------------------------------------ order statistics
+cdef double _select(double* a, Py_ssize_t n, Py_ssize_t k) noexcept nogil:
+    """The k-th smallest of a[0:n] (a is reordered): Hoare's quickselect, middle pivot."""
+    cdef Py_ssize_t lo = 0, hi = n - 1, i, j
+    cdef double pivot, tmp
+    while lo < hi:
+        pivot = a[(lo + hi) >> 1]
+        i = lo
+        j = hi
+        while i <= j:
+            while a[i] < pivot:
+                i += 1
+            while pivot < a[j]:
+                j -= 1
+            if i <= j:
+                tmp = a[i]; a[i] = a[j]; a[j] = tmp
+                i += 1
+                j -= 1
+        if k <= j:
+            hi = j
+        elif k >= i:
+            lo = i
+        else:
+            return a[k]
+    return a[k]
+
+
+cdef double _median(double* a, Py_ssize_t n) noexcept nogil:
+    """np.median of a[0:n] (n >= 1; a is reordered): the middle value, or the mean of the two."""
+    cdef Py_ssize_t h = n >> 1
+    cdef double hi_, lo_
+    cdef Py_ssize_t i
+    hi_ = _select(a, n, h)
+    if n & 1:
+        return hi_
+    # the largest of the lower half (quickselect left a[0:h] <= a[h])
+    lo_ = a[0]
+    for i in range(1, h):
+        if a[i] > lo_:
+            lo_ = a[i]
+    return (lo_ + hi_) / 2.0
+
+
+def median(double[::1] x):
+    """np.median of a 1-D float64 array (for the tests)."""
+    cdef Py_ssize_t n = x.shape[0]
+    if n == 0:
+        return NAN
+    cdef double* buf = <double*> malloc(n * sizeof(double))
+    cdef Py_ssize_t i
+    for i in range(n):
+        buf[i] = x[i]
+    cdef double m = _median(buf, n)
+    free(buf)
+    return m
+
+
+# ------------------------------------------------------------------ band steps (coarse)
+cdef inline double _integral_d(const float* C, const float* D, Py_ssize_t ncol, double ymax,
+                               double x, Py_ssize_t col) noexcept nogil:
+    """BandSums._integral at a float64 row position: the integral of a column from its first
+    row's lower edge to row x."""
+    cdef double y = x + 0.5
+    if y < 0.0:
+        y = 0.0
+    if y > ymax:
+        y = ymax
+    cdef Py_ssize_t i0 = <Py_ssize_t> y
+    cdef Py_ssize_t k = i0 * ncol + col
+    return <double> C[k] + (y - <double> i0) * <double> D[k]
+
+
+cdef inline double _integral_f(const float* C, const float* D, Py_ssize_t ncol, float ymax,
+                               float x, Py_ssize_t col) noexcept nogil:
+    """The same at a float32 row position (NumPy keeps float32 there)."""
+    cdef float y = x + <float> 0.5
+    if y < <float> 0.0:
+        y = 0.0
+    if y > ymax:
+        y = ymax
+    cdef Py_ssize_t i0 = <Py_ssize_t> y
+    cdef Py_ssize_t k = i0 * ncol + col
+    return <double> C[k] + (<double> y - <double> i0) * <double> D[k]
+
+
+def band_steps(const float[:, ::1] C, const float[:, ::1] D, const double[:, ::1] B,
+               const double[::1] t_rows, double a, const double[::1] bi, const double[::1] bo):
+    """Median steps across lines of a band, and the columns' agreement (``BandSums.steps``).
+
+    Parameters
+    ----------
+    C, D : ndarray, shape (nv + 1, Nu), float32
+        Cumulative sums of the band's rows (row 0 zero) and the rise to the next row (last row 0).
+    B : ndarray, shape (n_l, Nu), float64
+        Row position of each line in each column.
+    t_rows : ndarray, shape (n_t,), float64
+        Offsets from the lines, rows.
+    a : float
+        The windows' near end, rows.
+    bi, bo : ndarray, shape (n_t,), float64
+        The windows' far ends before and beyond, rows.
+
+    Returns
+    -------
+    m, agree : ndarray, shape (n_l, n_t), float64
+        Median step (NaN where a window leaves the band) and the fraction of columns agreeing
+        with it (same sign, at least half the size; 0 there).
+    """
+    cdef Py_ssize_t n_l = B.shape[0], nu = B.shape[1], n_t = t_rows.shape[0]
+    cdef Py_ssize_t nv = C.shape[0] - 1
+    if C.shape[1] != nu or D.shape[0] != C.shape[0] or D.shape[1] != nu:
+        raise ValueError("band_steps: C, D and B must have the same columns")
+    if bi.shape[0] != n_t or bo.shape[0] != n_t:
+        raise ValueError("band_steps: t_rows, bi and bo must have the same length")
+    m_arr = np.full((n_l, n_t), np.nan)
+    g_arr = np.zeros((n_l, n_t))
+    cdef double[:, ::1] m = m_arr
+    cdef double[:, ::1] agree = g_arr
+    if nu == 0 or n_l == 0 or n_t == 0:
+        return m_arr, g_arr
+    cdef const float* Cp = &C[0, 0]
+    cdef const float* Dp = &D[0, 0]
+    cdef double ymax_d = <double> nv - 1e-3
+    cdef float ymax_f = <float> (<double> nv - 1e-3)
+    cdef float af = <float> a
+    cdef double lim = <double> nv - 0.5
+    cdef double* d = <double*> malloc(nu * sizeof(double))
+    cdef double* s = <double*> malloc(nu * sizeof(double))
+    cdef Py_ssize_t i, k, c, n_ok
+    cdef float p
+    cdef double lo0, hi1, hi, lo, med, den_o, den_i, sm
+    cdef bint ok
+    with nogil:
+        for i in range(n_l):
+            for k in range(n_t):
+                ok = True
+                den_o = bo[k] - a
+                den_i = bi[k] - a
+                for c in range(nu):
+                    p = <float> (B[i, c] + t_rows[k])
+                    lo0 = <double> p - bi[k]
+                    hi1 = <double> p + bo[k]
+                    if lo0 < -0.5 or hi1 > lim:
+                        ok = False
+                        break
+                    hi = (_integral_d(Cp, Dp, nu, ymax_d, hi1, c)
+                          - _integral_f(Cp, Dp, nu, ymax_f, p + af, c)) / den_o
+                    lo = (_integral_f(Cp, Dp, nu, ymax_f, p - af, c)
+                          - _integral_d(Cp, Dp, nu, ymax_d, lo0, c)) / den_i
+                    d[c] = hi - lo
+                if not ok:
+                    continue
+                for c in range(nu):
+                    s[c] = d[c]
+                med = _median(s, nu)
+                m[i, k] = med
+                sm = (med > 0) - (med < 0)
+                n_ok = 0
+                for c in range(nu):
+                    if ((d[c] > 0) - (d[c] < 0)) == sm and fabs(d[c]) >= 0.5 * fabs(med):
+                        n_ok += 1
+                agree[i, k] = <double> n_ok / <double> nu
+    free(d)
+    free(s)
+    return m_arr, g_arr
+
+
+# ------------------------------------------------------------------ fine edge points
+def window_grid(const double[:, ::1] pe0, const double[:, ::1] pe1, const float[::1] w):
+    """Pixel positions of a fine window: from end ``pe0`` to end ``pe1`` of each column at weights
+    ``w``, in float32 as NumPy computed them.
+
+    Parameters
+    ----------
+    pe0, pe1 : ndarray, shape (n_u, 2), float64
+        The window's ends in each column, pixels.
+    w : ndarray, shape (n_v,), float32
+        Weights along the window, 0 at ``pe0`` and 1 at ``pe1``.
+
+    Returns
+    -------
+    x, y : ndarray, shape (n_u, n_v), float32
+    """
+    cdef Py_ssize_t n_u = pe0.shape[0], n_v = w.shape[0], i, j
+    x_arr = np.empty((n_u, n_v), np.float32)
+    y_arr = np.empty((n_u, n_v), np.float32)
+    cdef float[:, ::1] x = x_arr
+    cdef float[:, ::1] y = y_arr
+    cdef float x0, y0, x1, y1, wj, vj
+    with nogil:
+        for i in range(n_u):
+            x0 = <float> pe0[i, 0]
+            y0 = <float> pe0[i, 1]
+            x1 = <float> pe1[i, 0]
+            y1 = <float> pe1[i, 1]
+            for j in range(n_v):
+                wj = w[j]
+                vj = <float> 1.0 - wj
+                x[i, j] = x0 * vj + x1 * wj
+                y[i, j] = y0 * vj + y1 * wj
+    return x_arr, y_arr
+
+
+def edge_peaks(const float[:, ::1] gx, const float[:, ::1] gy, const double[:, ::1] nrm, int s):
+    """The strongest derivative across each column of a fine window, refined by a parabola through
+    the log of the three samples around it (through the samples themselves where one is not
+    positive).
+
+    Parameters
+    ----------
+    gx, gy : ndarray, shape (n_u, n_v), float32
+        The image gradient sampled along each column's window, grey levels per pixel.
+    nrm : ndarray, shape (n_u, 2), float64
+        Each column's unit direction across the edge, pixels.
+    s : int
+        The edge's sign (+1 or -1): the derivative is taken toward the formwork.
+
+    Returns
+    -------
+    pos, gmax : ndarray, shape (n_u,), float64
+        The peak's position in samples (0 .. n_v - 1) and the derivative there.
+    interior : ndarray, shape (n_u,), bool
+        Whether the peak lies inside the window, not on its end samples.
+    """
+    cdef Py_ssize_t n_u = gx.shape[0], n_v = gx.shape[1], i, j, k, kk
+    pos_arr = np.zeros(n_u)
+    gmax_arr = np.zeros(n_u)
+    int_arr = np.zeros(n_u, np.uint8)
+    cdef double[::1] pos = pos_arr
+    cdef double[::1] gmax = gmax_arr
+    cdef unsigned char[::1] interior = int_arr
+    cdef double nx, ny, g, best, gm, g0, gp, lm, l0, lp, den_log, den, off
+    if n_v < 3:
+        raise ValueError("edge_peaks: a window needs at least 3 samples")
+    with nogil:
+        for i in range(n_u):
+            nx = nrm[i, 0]
+            ny = nrm[i, 1]
+            k = 0
+            best = -1.0
+            for j in range(n_v):
+                g = s * (gx[i, j] * nx + gy[i, j] * ny)
+                if g != g:
+                    g = 0.0
+                if j == 0 or g > best:
+                    best = g
+                    k = j
+            gmax[i] = best
+            interior[i] = 0 < k < n_v - 1
+            kk = k
+            if kk < 1:
+                kk = 1
+            if kk > n_v - 2:
+                kk = n_v - 2
+            gm = s * (gx[i, kk - 1] * nx + gy[i, kk - 1] * ny)
+            g0 = s * (gx[i, kk] * nx + gy[i, kk] * ny)
+            gp = s * (gx[i, kk + 1] * nx + gy[i, kk + 1] * ny)
+            if gm != gm:
+                gm = 0.0
+            if g0 != g0:
+                g0 = 0.0
+            if gp != gp:
+                gp = 0.0
+            off = 0.0
+            if gm > 0 and g0 > 0 and gp > 0:
+                lm = log(gm)
+                l0 = log(g0)
+                lp = log(gp)
+                den_log = lm - 2 * l0 + lp
+                if den_log < 0:
+                    off = 0.5 * (lm - lp) / den_log
+                else:
+                    den = gm - 2 * g0 + gp
+                    if den < 0:
+                        off = 0.5 * (gm - gp) / den
+            else:
+                den = gm - 2 * g0 + gp
+                if den < 0:
+                    off = 0.5 * (gm - gp) / den
+            if off < -0.5:
+                off = -0.5
+            if off > 0.5:
+                off = 0.5
+            pos[i] = kk + off
+    return pos_arr, gmax_arr, int_arr.view(bool)
+
+
+# ------------------------------------------------------------------ robust line fit
+cdef void _wls(const double* x, const double* y, const double* w, Py_ssize_t n,
+               double* a, double* b) noexcept nogil:
+    """Weighted least-squares line y = a + b·x (``linefit.wls_line``'s estimate)."""
+    cdef double sw = 0, sx = 0, sy = 0, sxx = 0, sxy = 0, det
+    cdef Py_ssize_t i
+    for i in range(n):
+        sw += w[i]
+        sx += w[i] * x[i]
+        sy += w[i] * y[i]
+        sxx += w[i] * x[i] * x[i]
+        sxy += w[i] * x[i] * y[i]
+    det = sw * sxx - sx * sx
+    b[0] = (sw * sxy - sx * sy) / det
+    a[0] = (sy - b[0] * sx) / sw
+
+
+cdef void _initial_line(const double* u, const double* v, Py_ssize_t n, double tol, double* buf,
+                        double* a, double* b) noexcept nogil:
+    """``linefit.initial_line`` (six stretches): through the medians of two stretches, the pair
+    whose line has the most points within ``tol``."""
+    cdef Py_ssize_t n_seg = 6, m = n // n_seg, q, i, j, r, cnt, best = -1
+    cdef double mu[6]
+    cdef double mv[6]
+    cdef double du, bb, aa
+    cdef double* ones
+    if m < 3:
+        ones = buf
+        for i in range(n):
+            ones[i] = 1.0
+        _wls(u, v, ones, n, a, b)
+        return
+    for q in range(n_seg):
+        for i in range(m):
+            buf[i] = u[q * m + i]
+        mu[q] = _median(buf, m)
+        for i in range(m):
+            buf[i] = v[q * m + i]
+        mv[q] = _median(buf, m)
+    for i in range(n_seg):
+        for j in range(i + 1, n_seg):
+            du = mu[j] - mu[i]
+            if du == 0:
+                continue
+            bb = (mv[j] - mv[i]) / du
+            aa = mv[i] - bb * mu[i]
+            cnt = 0
+            for r in range(n):
+                if fabs(v[r] - (aa + bb * u[r])) < tol:
+                    cnt += 1
+            if cnt > best:
+                best = cnt
+                a[0] = aa
+                b[0] = bb
+    if best < 0:
+        ones = buf
+        for i in range(n):
+            ones[i] = 1.0
+        _wls(u, v, ones, n, a, b)
+
+
+def tukey_irls(const double[::1] u, const double[::1] v, double floor_, double tol0, int n_iter=8):
+    """The iterations of ``linefit.robust_line``: a starting line through the majority of the
+    points, then Tukey's biweight (c = 4.685 scales), the scale re-estimated in the first three
+    iterations only, until the weights settle.
+
+    Parameters
+    ----------
+    u, v : ndarray, shape (n,), float64
+        The points (n >= 1), mm.
+    floor_ : float
+        The least scale, mm.
+    tol0 : float
+        The starting line's band, mm.
+    n_iter : int
+        At most this many iterations (0: the starting line).
+
+    Returns
+    -------
+    beta : ndarray, shape (2,)
+        The line's intercept and slope.
+    r : ndarray, shape (n,)
+        Residuals about the last line the weights were computed from.
+    sig : float
+        The scale.
+    """
+    cdef Py_ssize_t n = u.shape[0], i, m_w, it
+    if v.shape[0] != n or n < 1:
+        raise ValueError("tukey_irls: u and v must be of one length, at least 1")
+    r_arr = np.empty(n)
+    cdef double[::1] r = r_arr
+    cdef double* w = <double*> malloc(n * sizeof(double))
+    cdef double* w_old = <double*> malloc(n * sizeof(double))
+    cdef double* buf = <double*> malloc(n * sizeof(double))
+    cdef double a = 0, b = 0, sig = floor_, c, q, dw, mx
+    with nogil:
+        _initial_line(&u[0], &v[0], n, tol0, buf, &a, &b)
+        for i in range(n):
+            w[i] = 1.0
+            r[i] = v[i] - (a + b * u[i])
+        for it in range(n_iter):
+            for i in range(n):
+                w_old[i] = w[i]
+            if it > 0:
+                _wls(&u[0], &v[0], w, n, &a, &b)
+            for i in range(n):
+                r[i] = v[i] - (a + b * u[i])
+            if it < 3:
+                m_w = 0
+                for i in range(n):
+                    if w[i] > 0:
+                        m_w += 1
+                if m_w > 5:
+                    m_w = 0
+                    for i in range(n):
+                        if w[i] > 0:
+                            buf[m_w] = fabs(r[i])
+                            m_w += 1
+                else:
+                    for i in range(n):
+                        buf[i] = fabs(r[i])
+                    m_w = n
+                sig = 1.4826 * _median(buf, m_w)
+                if sig < floor_:
+                    sig = floor_
+            c = 4.685 * sig
+            mx = 0.0
+            for i in range(n):
+                if fabs(r[i]) < c:
+                    q = r[i] / c
+                    w[i] = (1 - q * q) * (1 - q * q)
+                else:
+                    w[i] = 0.0
+                dw = fabs(w[i] - w_old[i])
+                if dw > mx:
+                    mx = dw
+            if it > 2 and mx < 1e-3:
+                break
+    free(w)
+    free(w_old)
+    free(buf)
+    return np.array([a, b]), r_arr, sig
+
+
+# ------------------------------------------------------------------ straight lines in a band (coarse)
+def column_peaks(const float[:, ::1] G, double thr, int k=8):
+    """Up to ``k`` local maxima of |G| per column above ``thr``, the strongest, each refined by a
+    parabola through its three samples (``coarse._column_peaks``).
+
+    Parameters
+    ----------
+    G : ndarray, shape (n, Nu), float32
+        A band's derivative across the side, row by row.
+
+    Returns
+    -------
+    row : ndarray, shape (m,), float64
+        Each peak's row (0 .. n - 1, sub-row).
+    col : ndarray, shape (m,), intp
+    """
+    cdef Py_ssize_t n = G.shape[0], nu = G.shape[1], c, r, q, j, m = 0, best
+    cdef float am, a0, ap, den, off
+    if n < 3 or k < 1:
+        return np.zeros(0), np.zeros(0, np.intp)
+    row_arr = np.empty(nu * k)
+    col_arr = np.empty(nu * k, np.intp)
+    cdef double[::1] row = row_arr
+    cdef Py_ssize_t[::1] col = col_arr
+    cdef Py_ssize_t* cand = <Py_ssize_t*> malloc(n * sizeof(Py_ssize_t))
+    cdef float* val = <float*> malloc(n * sizeof(float))
+    with nogil:
+        for c in range(nu):
+            q = 0
+            for r in range(1, n - 1):
+                am = fabs(G[r - 1, c])
+                a0 = fabs(G[r, c])
+                ap = fabs(G[r + 1, c])
+                if am < a0 and ap <= a0 and thr < a0:
+                    cand[q] = r
+                    val[q] = a0
+                    q += 1
+            # the k strongest (selection by repeated maximum: k and q are small)
+            for j in range(q if q < k else k):
+                best = j
+                for r in range(j + 1, q):
+                    if val[r] > val[best]:
+                        best = r
+                if best != j:
+                    val[j], val[best] = val[best], val[j]
+                    cand[j], cand[best] = cand[best], cand[j]
+                r = cand[j]
+                am = fabs(G[r - 1, c])
+                a0 = fabs(G[r, c])
+                ap = fabs(G[r + 1, c])
+                den = am - (a0 + a0) + ap  # float32, as NumPy (Cython would make 2 * a0 a double)
+                off = <float> 0.5 * (am - ap) / den if den < 0 else <float> 0.0
+                if off < -0.5:
+                    off = -0.5
+                if off > 0.5:
+                    off = 0.5
+                row[m] = <double> r + <double> off
+                col[m] = c
+                m += 1
+    free(cand)
+    free(val)
+    return row_arr[:m].copy(), col_arr[:m].copy()
+
+
+def hough_lines(const double[::1] uu, const double[::1] v_pt, const double[::1] slopes, double V0, double dv,
+                Py_ssize_t nb, double min_votes, int n_max, Py_ssize_t gap):
+    """Straight lines through points by a Hough vote over slope and offset (``coarse._lines``).
+
+    Each point votes in every slope's row at the bin of its offset ``v - u·slope``; the votes are
+    summed over three neighbouring bins; the strongest cell gives a line, refitted (least squares)
+    to the points within two bins of it, and clears the bins within ``gap`` of its offset for the
+    next.
+
+    Parameters
+    ----------
+    uu, v_pt : ndarray, shape (m,), float64
+        The points: along the side from its centre, and across it (mm).
+    slopes : ndarray, shape (n_s,), float64
+    V0, dv : float
+        The first bin's lower edge and the bins' width (mm); ``nb`` bins.
+    min_votes : float
+        A line needs this many votes.
+
+    Returns
+    -------
+    ndarray, shape (n_lines, 3)
+        Offset at u = 0 (mm), slope and votes of each line, strongest first.
+    """
+    cdef Py_ssize_t m = uu.shape[0], n_s = slopes.shape[0], i, j, b, jb, bb, lo, hi, q
+    acc_arr = np.zeros((n_s, nb))
+    box_arr = np.zeros((n_s, nb))
+    out_arr = np.zeros((n_max, 3))
+    cdef double[:, ::1] acc = acc_arr
+    cdef double[:, ::1] box = box_arr
+    cdef double[:, ::1] out = out_arr
+    cdef double off, votes, v0, a, sl, umin, umax
+    cdef Py_ssize_t n_out = 0, n_near
+    cdef double* xs = <double*> malloc((m + 1) * sizeof(double))
+    cdef double* ys = <double*> malloc((m + 1) * sizeof(double))
+    cdef double* ws = <double*> malloc((m + 1) * sizeof(double))
+    with nogil:
+        for j in range(n_s):
+            for i in range(m):
+                off = v_pt[i] - uu[i] * slopes[j]
+                b = <Py_ssize_t> floor((off - V0) / dv)
+                if 0 <= b < nb:
+                    acc[j, b] += 1.0
+        for j in range(n_s):
+            for b in range(nb):
+                box[j, b] = acc[j, b] + (acc[j, b - 1] if b > 0 else 0.0) + (acc[j, b + 1] if b + 1 < nb else 0.0)
+        for q in range(n_max):
+            jb = 0
+            bb = 0
+            votes = box[0, 0]
+            for j in range(n_s):
+                for b in range(nb):
+                    if box[j, b] > votes:
+                        votes = box[j, b]
+                        jb = j
+                        bb = b
+            if votes < min_votes:
+                break
+            v0 = V0 + (bb + 0.5) * dv
+            n_near = 0
+            for i in range(m):
+                if fabs(v_pt[i] - (v0 + uu[i] * slopes[jb])) < 2.0 * dv:
+                    xs[n_near] = uu[i]
+                    ys[n_near] = v_pt[i]
+                    ws[n_near] = 1.0
+                    if n_near == 0 or uu[i] < umin:
+                        umin = uu[i]
+                    if n_near == 0 or uu[i] > umax:
+                        umax = uu[i]
+                    n_near += 1
+            if n_near >= 3 and umax > umin:
+                _wls(xs, ys, ws, n_near, &a, &sl)
+            else:
+                a = v0
+                sl = slopes[jb]
+            lo = bb - gap if bb > gap else 0
+            hi = bb + gap + 1 if bb + gap + 1 < nb else nb
+            for j in range(n_s):
+                for b in range(lo, hi):
+                    box[j, b] = -1.0
+            out[n_out, 0] = a
+            out[n_out, 1] = sl
+            out[n_out, 2] = votes
+            n_out += 1
+    free(xs)
+    free(ys)
+    free(ws)
+    return out_arr[:n_out].copy()

@@ -1,0 +1,288 @@
+"""The compiled inner loops (:mod:`formcheck.detect._kernels`) against the NumPy they replaced.
+
+The oracles below are the NumPy forms the detector used before its loops were compiled, kept here
+verbatim in their arithmetic. The band steps must agree to the bit (they round as NumPy does,
+float32 where NumPy kept float32); the others to the last bits of a sum's order.
+"""
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from formcheck.detect import _kernels as K
+from formcheck.detect.linefit import wls_line
+
+
+# ------------------------------------------------------------------ oracles (the NumPy forms)
+def np_integral(C, x):
+    nv = C.shape[0] - 1
+    cols = np.arange(C.shape[1])
+    Cf = C.ravel()
+    Df = np.vstack([np.diff(C, axis=0), np.zeros((1, C.shape[1]), np.float32)]).ravel()
+    y = np.clip(x + np.float32(0.5), 0.0, nv - 1e-3)
+    i0 = y.astype(np.intp)
+    f = y - i0
+    flat = i0 * C.shape[1] + cols
+    return np.take(Cf, flat) + f * np.take(Df, flat)
+
+
+def np_steps(C, B, t_rows, a, bi, bo):
+    nv = C.shape[0] - 1
+    p = (B[:, None, :] + t_rows[None, :, None]).astype(np.float32)
+    lo0 = p - bi[None, :, None]
+    hi1 = p + bo[None, :, None]
+    ok = (lo0.min(axis=2) >= -0.5) & (hi1.max(axis=2) <= nv - 0.5)
+    hi = (np_integral(C, hi1) - np_integral(C, p + a)) / (bo - a)[None, :, None]
+    lo = (np_integral(C, p - a) - np_integral(C, lo0)) / (bi - a)[None, :, None]
+    d = hi - lo
+    m = np.median(d, axis=2)
+    agree = np.mean((np.sign(d) == np.sign(m)[..., None]) & (np.abs(d) >= 0.5 * np.abs(m)[..., None]), axis=2)
+    return np.where(ok, m, np.nan), np.where(ok, agree, 0.0)
+
+
+def np_column_peaks(G, thr, k=8):
+    A = np.abs(G)
+    Am, A0, Ap = A[:-2], A[1:-1], A[2:]
+    cand = np.where((Am < A0) & (Ap <= A0) & (thr < A0), A0, -np.inf)
+    k = min(k, cand.shape[0])
+    top = np.argpartition(-np.ascontiguousarray(cand.T), k - 1, axis=1)[:, :k].T
+    c = np.broadcast_to(np.arange(cand.shape[1]), top.shape)
+    val = cand[top, c]
+    keep = np.isfinite(val)
+    r, c = top[keep], c[keep]
+    a, b, cc = Am[r, c], A0[r, c], Ap[r, c]
+    den = a - 2 * b + cc
+    off = np.where(den < 0, 0.5 * (a - cc) / np.where(den < 0, den, -1), 0.0)
+    return r + 1 + np.clip(off, -0.5, 0.5), c
+
+
+def np_hough(uu, v_pt, slopes, V0, dv, nb, min_votes, n_max, gap):
+    off = v_pt[None, :] - uu[None, :] * slopes[:, None]
+    bins = np.floor((off - V0) / dv).astype(int)
+    okb = (bins >= 0) & (bins < nb)
+    ja = np.repeat(np.arange(len(slopes))[:, None], len(uu), axis=1)
+    acc = np.bincount(ja[okb] * nb + bins[okb], minlength=len(slopes) * nb).reshape(len(slopes), nb).astype(float)
+    acc = np.pad(acc, ((0, 0), (1, 1)))
+    acc = acc[:, :-2] + acc[:, 1:-1] + acc[:, 2:]
+    out = []
+    for _ in range(n_max):
+        j, b = np.unravel_index(int(np.argmax(acc)), acc.shape)
+        votes = acc[j, b]
+        if votes < min_votes:
+            break
+        v0 = V0 + (b + 0.5) * dv
+        near = np.abs(v_pt - (v0 + uu * slopes[j])) < 2.0 * dv
+        if near.sum() >= 3 and np.ptp(uu[near]) > 0:
+            (v0r, sl), _ = wls_line(uu[near], v_pt[near], np.ones(int(near.sum())))
+        else:
+            v0r, sl = v0, slopes[j]
+        acc[:, max(0, b - gap) : b + gap + 1] = -1
+        out.append((v0r, sl, votes))
+    return np.array(out).reshape(-1, 3)
+
+
+def np_peaks(gx, gy, nrm, s):
+    n_u, n_v = gx.shape
+    g = np.nan_to_num(s * (gx * nrm[:, None, 0] + gy * nrm[:, None, 1]))
+    k = np.argmax(g, axis=1)
+    rows = np.arange(n_u)
+    gmax = g[rows, k]
+    interior = (k > 0) & (k < n_v - 1)
+    kk = np.clip(k, 1, n_v - 2)
+    gm, g0, gp = g[rows, kk - 1], g[rows, kk], g[rows, kk + 1]
+    pos = (gm > 0) & (gp > 0) & (g0 > 0)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        lm, l0, lp = np.log(np.where(pos, gm, 1)), np.log(np.where(pos, g0, 1)), np.log(np.where(pos, gp, 1))
+        den_log = lm - 2 * l0 + lp
+        den = gm - 2 * g0 + gp
+        off = np.where(
+            pos & (den_log < 0),
+            0.5 * (lm - lp) / np.where(den_log < 0, den_log, -1),
+            np.where(den < 0, 0.5 * (gm - gp) / np.where(den < 0, den, -1), 0.0),
+        )
+    return kk + np.clip(off, -0.5, 0.5), gmax, interior
+
+
+def np_initial_line(uu, vv, tol, n_seg=6):
+    m = len(uu) // n_seg
+    if m < 3:
+        return wls_line(uu, vv, np.ones_like(uu))[0]
+    med = np.column_stack(
+        [np.median(uu[: m * n_seg].reshape(n_seg, m), axis=1), np.median(vv[: m * n_seg].reshape(n_seg, m), axis=1)]
+    )
+    i, j = np.triu_indices(len(med), 1)
+    du = med[j, 0] - med[i, 0]
+    good = du != 0
+    if not np.any(good):
+        return wls_line(uu, vv, np.ones_like(uu))[0]
+    i, j, du = i[good], j[good], du[good]
+    b = (med[j, 1] - med[i, 1]) / du
+    a = med[i, 1] - b * med[i, 0]
+    counts = (np.abs(vv[None, :] - (a[:, None] + b[:, None] * uu[None, :])) < tol).sum(axis=1)
+    k = int(np.argmax(counts))
+    return np.array([a[k], b[k]])
+
+
+def np_irls(uu, vv, floor, tol0):
+    beta = np_initial_line(uu, vv, tol0)
+    w = np.ones_like(uu)
+    sig = floor
+    for it in range(8):
+        w_old = w
+        if it > 0:
+            beta, _ = wls_line(uu, vv, w)
+        r = vv - (beta[0] + beta[1] * uu)
+        if it < 3:
+            rs = r[w > 0] if np.count_nonzero(w) > 5 else r
+            sig = max(1.4826 * float(np.median(np.abs(rs))), floor)
+        c = 4.685 * sig
+        w = np.where(np.abs(r) < c, (1 - (r / c) ** 2) ** 2, 0.0)
+        if it > 2 and np.max(np.abs(w - w_old)) < 1e-3:
+            break
+    return beta, r, sig
+
+
+# ------------------------------------------------------------------ band data
+def _band(rng, nv, nu):
+    """A band's cumulative sums as BandSums keeps them: log light with a few steps and noise."""
+    rows = np.arange(nv)[:, None]
+    L = 0.4 * (rows > nv // 3) - 0.3 * (rows > 2 * nv // 3) + rng.normal(0, 0.05, (nv, nu))
+    C = np.vstack([np.zeros((1, nu)), np.cumsum(L, axis=0)]).astype(np.float32)
+    D = np.vstack([np.diff(C, axis=0), np.zeros((1, nu), np.float32)])
+    return C, D
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    seed=st.integers(0, 2**31 - 1),
+    nv=st.integers(8, 240),
+    nu=st.integers(1, 64),
+    n_l=st.integers(1, 6),
+    n_t=st.integers(1, 12),
+    a=st.sampled_from([0.5, 1.0, 1.5, 2.25, 4.0 / 3.0]),
+)
+def test_band_steps_are_numpys_to_the_bit(seed, nv, nu, n_l, n_t, a):
+    rng = np.random.default_rng(seed)
+    C, D = _band(rng, nv, nu)
+    # lines across the band, some of whose windows leave it (NaN and 0 there)
+    B = rng.uniform(-3, nv + 3, (n_l, 1)) + rng.uniform(-2, 2, (n_l, 1)) * np.linspace(-1, 1, nu)[None, :]
+    t_rows = rng.uniform(-20, 20, n_t)
+    bi = np.maximum(a + 1.0, rng.uniform(0, 8, n_t))
+    bo = np.maximum(a + 1.0, rng.uniform(0, 8, n_t))
+    m, agree = K.band_steps(C, D, np.ascontiguousarray(B), t_rows, a, bi, bo)
+    m0, agree0 = np_steps(C, B, t_rows, a, bi, bo)
+    np.testing.assert_array_equal(m, m0)
+    np.testing.assert_array_equal(agree, agree0)
+
+
+def test_band_steps_find_a_step_and_refuse_windows_off_the_band():
+    rng = np.random.default_rng(3)
+    C, D = _band(rng, 90, 40)  # a step of +0.4 at row 30 and -0.3 at row 60
+    B = np.full((1, 40), 30.0)
+    m, agree = K.band_steps(C, D, B, np.array([0.0, 30.0, 80.0]), 1.5, np.full(3, 6.0), np.full(3, 6.0))
+    assert m[0, 0] == pytest.approx(0.4, abs=0.05) and agree[0, 0] > 0.9
+    assert m[0, 1] == pytest.approx(-0.3, abs=0.05) and agree[0, 1] > 0.9
+    assert np.isnan(m[0, 2]) and agree[0, 2] == 0.0  # row 110 lies beyond the band's 90
+    with pytest.raises(ValueError):
+        K.band_steps(C, D, np.zeros((1, 39)), np.zeros(1), 1.0, np.full(1, 3.0), np.full(1, 3.0))
+
+
+@settings(max_examples=80, deadline=None)
+@given(seed=st.integers(0, 2**31 - 1), n=st.integers(1, 300))
+def test_median_is_numpys(seed, n):
+    rng = np.random.default_rng(seed)
+    x = rng.normal(size=n)
+    if n > 3:
+        x[: n // 3] = x[0]  # ties
+    assert K.median(x.copy()) == np.median(x)
+
+
+@settings(max_examples=40, deadline=None)
+@given(seed=st.integers(0, 2**31 - 1), n=st.integers(3, 120), nu=st.integers(1, 64), thr=st.floats(0.0, 0.3))
+def test_column_peaks_are_numpys(seed, n, nu, thr):
+    rng = np.random.default_rng(seed)
+    G = rng.normal(0, 0.1, (n, nu)).astype(np.float32)
+    row, col = K.column_peaks(G, thr, 8)
+    row0, col0 = np_column_peaks(G, thr)
+    # the same peaks; the order within the arrays is not part of the result
+    got = sorted(zip(col.tolist(), row.tolist()))
+    want = sorted(zip(col0.tolist(), row0.tolist()))
+    assert got == want
+
+
+@settings(max_examples=40, deadline=None)
+@given(seed=st.integers(0, 2**31 - 1), n_lines=st.integers(0, 4), clutter=st.integers(0, 300))
+def test_hough_lines_are_numpys(seed, n_lines, clutter):
+    rng = np.random.default_rng(seed)
+    dv, V0, nb = 1.5, -100.0, 140
+    uu = rng.uniform(-1400, 1400, clutter)
+    v_pt = rng.uniform(-100, 110, clutter)
+    for _ in range(n_lines):  # straight edges of a few points per column
+        u = np.linspace(-1400, 1400, 64)
+        v = rng.uniform(-90, 100) + rng.uniform(-0.03, 0.03) * u + rng.normal(0, 0.3, 64)
+        uu, v_pt = np.r_[uu, u], np.r_[v_pt, v]
+    slopes = np.tan(np.radians(np.arange(-2.0, 2.0 + 0.05, 0.09)))
+    got = K.hough_lines(uu, v_pt, slopes, V0, dv, nb, 12.8, 12, 2)
+    want = np_hough(uu, v_pt, slopes, V0, dv, nb, 12.8, 12, 2)
+    assert got.shape == want.shape
+    np.testing.assert_allclose(got, want, rtol=0, atol=1e-9)
+
+
+@settings(max_examples=40, deadline=None)
+@given(seed=st.integers(0, 2**31 - 1), n_u=st.integers(1, 50), n_v=st.integers(3, 25), s=st.sampled_from([-1, 1]))
+def test_edge_peaks_are_numpys(seed, n_u, n_v, s):
+    rng = np.random.default_rng(seed)
+    centre = rng.uniform(-1, n_v, (n_u, 1))  # some peaks on or beyond the window's ends
+    j = np.arange(n_v)[None, :]
+    prof = rng.uniform(0.5, 30, (n_u, 1)) * np.exp(-0.5 * ((j - centre) / 1.2) ** 2) + rng.normal(0, 0.5, (n_u, n_v))
+    ang = rng.uniform(0, 2 * np.pi, n_u)
+    nrm = np.column_stack([np.cos(ang), np.sin(ang)])
+    gx = (s * prof * nrm[:, :1]).astype(np.float32)
+    gy = (s * prof * nrm[:, 1:]).astype(np.float32)
+    pos, gmax, interior = K.edge_peaks(gx, gy, nrm, s)
+    pos0, gmax0, interior0 = np_peaks(gx, gy, nrm, s)
+    np.testing.assert_array_equal(interior, interior0)
+    np.testing.assert_allclose(gmax, gmax0, rtol=1e-15, atol=0)
+    np.testing.assert_allclose(pos, pos0, rtol=0, atol=1e-12)
+
+
+def test_edge_peaks_find_a_gaussian_blurred_step_exactly():
+    """The log-parabola is exact for a Gaussian derivative profile."""
+    j = np.arange(11.0)
+    centre = np.array([4.3, 5.0, 6.71])
+    g = np.exp(-0.5 * ((j[None, :] - centre[:, None]) / 1.1) ** 2).astype(np.float32)
+    nrm = np.tile([1.0, 0.0], (3, 1))
+    pos, _, interior = K.edge_peaks(g, np.zeros_like(g), nrm, 1)
+    np.testing.assert_allclose(pos, centre, atol=1e-5)
+    assert interior.all()
+
+
+@settings(max_examples=30, deadline=None)
+@given(seed=st.integers(0, 2**31 - 1), n_u=st.integers(1, 40), n_v=st.integers(1, 20))
+def test_window_grid_is_numpys(seed, n_u, n_v):
+    rng = np.random.default_rng(seed)
+    pe0 = rng.uniform(0, 4000, (n_u, 2))
+    pe1 = pe0 + rng.uniform(-20, 20, (n_u, 2))
+    w = np.linspace(0, 1, n_v).astype(np.float32)
+    x, y = K.window_grid(pe0, pe1, w)
+    ww = w[None, :, None]
+    pix = pe0.astype(np.float32)[:, None, :] * (1 - ww) + pe1.astype(np.float32)[:, None, :] * ww
+    np.testing.assert_array_equal(x, pix[..., 0])
+    np.testing.assert_array_equal(y, pix[..., 1])
+
+
+@settings(max_examples=40, deadline=None)
+@given(seed=st.integers(0, 2**31 - 1), n=st.integers(5, 1500), frac_out=st.floats(0.0, 0.45))  # robust_line needs 5
+def test_tukey_irls_is_numpys(seed, n, frac_out):
+    rng = np.random.default_rng(seed)
+    u = np.sort(rng.uniform(0, 3000, n))
+    v = 0.5 + 2e-4 * u + rng.normal(0, 0.05, n)
+    out = rng.random(n) < frac_out
+    v[out] += rng.uniform(-20, 20, int(out.sum()))
+    gsd = 1.5
+    beta, r, sig = K.tukey_irls(u, v, 0.05 * gsd, 0.375)
+    beta0, r0, sig0 = np_irls(u, v, 0.05 * gsd, 0.375)
+    np.testing.assert_allclose(beta, beta0, rtol=1e-9, atol=1e-9)
+    np.testing.assert_allclose(r, r0, rtol=0, atol=1e-8)
+    assert sig == pytest.approx(sig0, rel=1e-9, abs=1e-12)
