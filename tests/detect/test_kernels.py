@@ -84,7 +84,7 @@ def np_hough(uu, v_pt, slopes, V0, dv, nb, min_votes, n_max, gap):
 
 def np_peaks(gx, gy, nrm, s):
     n_u, n_v = gx.shape
-    g = np.nan_to_num(s * (gx * nrm[:, None, 0] + gy * nrm[:, None, 1]))
+    g = np.nan_to_num(s[:, None] * (gx * nrm[:, None, 0] + gy * nrm[:, None, 1]))
     k = np.argmax(g, axis=1)
     rows = np.arange(n_u)
     gmax = g[rows, k]
@@ -101,7 +101,7 @@ def np_peaks(gx, gy, nrm, s):
             0.5 * (lm - lp) / np.where(den_log < 0, den_log, -1),
             np.where(den < 0, 0.5 * (gm - gp) / np.where(den < 0, den, -1), 0.0),
         )
-    return kk + np.clip(off, -0.5, 0.5), gmax, interior
+    return kk + np.clip(off, -0.5, 0.5), gmax, interior, np.where(pos, den_log, np.nan)
 
 
 def np_initial_line(uu, vv, tol, n_seg=6):
@@ -230,31 +230,34 @@ def test_hough_lines_are_numpys(seed, n_lines, clutter):
 
 
 @settings(max_examples=40, deadline=None)
-@given(seed=st.integers(0, 2**31 - 1), n_u=st.integers(1, 50), n_v=st.integers(3, 25), s=st.sampled_from([-1, 1]))
-def test_edge_peaks_are_numpys(seed, n_u, n_v, s):
+@given(seed=st.integers(0, 2**31 - 1), n_u=st.integers(1, 50), n_v=st.integers(3, 25))
+def test_edge_peaks_are_numpys(seed, n_u, n_v):
     rng = np.random.default_rng(seed)
+    s = rng.choice([-1.0, 0.0, 1.0], n_u)  # an edge of either sign, or none expected
     centre = rng.uniform(-1, n_v, (n_u, 1))  # some peaks on or beyond the window's ends
     j = np.arange(n_v)[None, :]
     prof = rng.uniform(0.5, 30, (n_u, 1)) * np.exp(-0.5 * ((j - centre) / 1.2) ** 2) + rng.normal(0, 0.5, (n_u, n_v))
     ang = rng.uniform(0, 2 * np.pi, n_u)
     nrm = np.column_stack([np.cos(ang), np.sin(ang)])
-    gx = (s * prof * nrm[:, :1]).astype(np.float32)
-    gy = (s * prof * nrm[:, 1:]).astype(np.float32)
-    pos, gmax, interior = K.edge_peaks(gx, gy, nrm, s)
-    pos0, gmax0, interior0 = np_peaks(gx, gy, nrm, s)
+    gx = (s[:, None] * prof * nrm[:, :1]).astype(np.float32)
+    gy = (s[:, None] * prof * nrm[:, 1:]).astype(np.float32)
+    pos, gmax, interior, d2 = K.edge_peaks(gx, gy, nrm, s)
+    pos0, gmax0, interior0, d20 = np_peaks(gx, gy, nrm, s)
     np.testing.assert_array_equal(interior, interior0)
     np.testing.assert_allclose(gmax, gmax0, rtol=1e-15, atol=0)
     np.testing.assert_allclose(pos, pos0, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(d2, d20, rtol=0, atol=1e-12)
 
 
 def test_edge_peaks_find_a_gaussian_blurred_step_exactly():
-    """The log-parabola is exact for a Gaussian derivative profile."""
+    """The log-parabola is exact for a Gaussian derivative profile, and its second difference gives
+    the blur."""
     j = np.arange(11.0)
     centre = np.array([4.3, 5.0, 6.71])
     g = np.exp(-0.5 * ((j[None, :] - centre[:, None]) / 1.1) ** 2).astype(np.float32)
-    nrm = np.tile([1.0, 0.0], (3, 1))
-    pos, _, interior = K.edge_peaks(g, np.zeros_like(g), nrm, 1)
+    pos, _, interior, d2 = K.edge_peaks(g, np.zeros_like(g), np.tile([1.0, 0.0], (3, 1)), np.ones(3))
     np.testing.assert_allclose(pos, centre, atol=1e-5)
+    np.testing.assert_allclose(1 / np.sqrt(-d2), 1.1, rtol=1e-5)
     assert interior.all()
 
 

@@ -220,10 +220,10 @@ def window_grid(const double[:, ::1] pe0, const double[:, ::1] pe1, const float[
     return x_arr, y_arr
 
 
-def edge_peaks(const float[:, ::1] gx, const float[:, ::1] gy, const double[:, ::1] nrm, int s):
+def edge_peaks(const float[:, ::1] gx, const float[:, ::1] gy, const double[:, ::1] nrm, const double[::1] sign):
     """The strongest derivative across each column of a fine window, refined by a parabola through
     the log of the three samples around it (through the samples themselves where one is not
-    positive).
+    positive): exact for a Gaussian-blurred step.
 
     Parameters
     ----------
@@ -231,8 +231,8 @@ def edge_peaks(const float[:, ::1] gx, const float[:, ::1] gy, const double[:, :
         The image gradient sampled along each column's window, grey levels per pixel.
     nrm : ndarray, shape (n_u, 2), float64
         Each column's unit direction across the edge, pixels.
-    s : int
-        The edge's sign (+1 or -1): the derivative is taken toward the formwork.
+    sign : ndarray, shape (n_u,), float64
+        Each column's edge sign (+1, -1; 0: no edge expected): the derivative is taken times it.
 
     Returns
     -------
@@ -240,23 +240,31 @@ def edge_peaks(const float[:, ::1] gx, const float[:, ::1] gy, const double[:, :
         The peak's position in samples (0 .. n_v - 1) and the derivative there.
     interior : ndarray, shape (n_u,), bool
         Whether the peak lies inside the window, not on its end samples.
+    d2 : ndarray, shape (n_u,), float64
+        The second difference of the logs about the peak (NaN where a sample is not positive): the
+        edge's blur, in samples, is ``1 / sqrt(-d2)``.
     """
     cdef Py_ssize_t n_u = gx.shape[0], n_v = gx.shape[1], i, j, k, kk
+    if n_v < 3 or gy.shape[0] != n_u or gy.shape[1] != n_v:
+        raise ValueError("edge_peaks: gx and gy of one shape, windows of at least 3 samples")
+    if nrm.shape[0] != n_u or nrm.shape[1] != 2 or sign.shape[0] != n_u:
+        raise ValueError("edge_peaks: nrm and sign need one row per column")
     pos_arr = np.zeros(n_u)
     gmax_arr = np.zeros(n_u)
+    d2_arr = np.full(n_u, np.nan)
     int_arr = np.zeros(n_u, np.uint8)
     cdef double[::1] pos = pos_arr
     cdef double[::1] gmax = gmax_arr
+    cdef double[::1] d2 = d2_arr
     cdef unsigned char[::1] interior = int_arr
-    cdef double nx, ny, g, best, gm, g0, gp, lm, l0, lp, den_log, den, off
-    if n_v < 3:
-        raise ValueError("edge_peaks: a window needs at least 3 samples")
+    cdef double nx, ny, s, g, best, gm, g0, gp, lm, l0, lp, den_log, den, off
     with nogil:
         for i in range(n_u):
             nx = nrm[i, 0]
             ny = nrm[i, 1]
+            s = sign[i]
             k = 0
-            best = -1.0
+            best = 0.0
             for j in range(n_v):
                 g = s * (gx[i, j] * nx + gy[i, j] * ny)
                 if g != g:
@@ -281,27 +289,25 @@ def edge_peaks(const float[:, ::1] gx, const float[:, ::1] gy, const double[:, :
             if gp != gp:
                 gp = 0.0
             off = 0.0
+            den = gm - 2 * g0 + gp
             if gm > 0 and g0 > 0 and gp > 0:
                 lm = log(gm)
                 l0 = log(g0)
                 lp = log(gp)
                 den_log = lm - 2 * l0 + lp
+                d2[i] = den_log
                 if den_log < 0:
                     off = 0.5 * (lm - lp) / den_log
-                else:
-                    den = gm - 2 * g0 + gp
-                    if den < 0:
-                        off = 0.5 * (gm - gp) / den
-            else:
-                den = gm - 2 * g0 + gp
-                if den < 0:
+                elif den < 0:
                     off = 0.5 * (gm - gp) / den
+            elif den < 0:
+                off = 0.5 * (gm - gp) / den
             if off < -0.5:
                 off = -0.5
             if off > 0.5:
                 off = 0.5
             pos[i] = kk + off
-    return pos_arr, gmax_arr, int_arr.view(bool)
+    return pos_arr, gmax_arr, int_arr.view(bool), d2_arr
 
 
 # ------------------------------------------------------------------ robust line fit

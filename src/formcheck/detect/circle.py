@@ -19,6 +19,7 @@ from scipy import ndimage
 
 from ..design import Circle
 from ..geometry import to_3d
+from ._kernels import edge_peaks, window_grid
 from .circle_coarse import Coarse, coarse_circle, foot_parallax, unit_vectors
 from .circlefit import fit_circle
 from .params import GuidedParams
@@ -175,14 +176,15 @@ def _edge_pass(img: FineImage, centre, r, z, gsd, h, co: Coarse) -> _Profiles:
     t = np.linspace(-h, h, int(np.ceil(2 * h / gsd)) + 1)
     # the window ends projected exactly; over a few millimetres the map is linear to far below 1e-3 px
     pe = img.camera.project(to_3d(np.concatenate([centre + (r - h) * u, centre + (r + h) * u]), z))
-    pe = pe.reshape(2, len(theta), 2).astype(np.float32)
-    f = ((t + h) / (2 * h)).astype(np.float32)[None, :, None]
-    pix = pe[0][:, None, :] * (1 - f) + pe[1][:, None, :] * f
+    pe = pe.reshape(2, len(theta), 2)
+    px_x, px_y = window_grid(
+        np.ascontiguousarray(pe[0]), np.ascontiguousarray(pe[1]), ((t + h) / (2 * h)).astype(np.float32)
+    )
     nrm = (pe[0] - pe[1]) / np.linalg.norm(pe[0] - pe[1], axis=1, keepdims=True)
-    gx, gy, inside = sample_gradient(img.gray, img.tr, pix[..., 0], pix[..., 1])
+    gx, gy, inside = sample_gradient(img.gray, img.tr, px_x, px_y)
     s = co.sign[np.rint(theta / (2 * np.pi) * len(co.theta)).astype(int) % len(co.theta)]
-    g = np.nan_to_num(s[:, None] * (gx * nrm[:, None, 0] + gy * nrm[:, None, 1]))  # grey levels per px, inward
-    pos, gmax, interior, den_log = _log_parabola(g)
+    # the derivative inward (grey levels per px), its peak and the log-parabola's offset
+    pos, gmax, interior, den_log = edge_peaks(gx, gy, nrm, np.asarray(s, float))
     in_img = np.all(inside, axis=1)
     good = in_img & (s != 0) & interior & (gmax > 0)
     # a real step of the expected sign, not much weaker than along the rest of the circle
@@ -190,24 +192,6 @@ def _edge_pass(img: FineImage, centre, r, z, gsd, h, co: Coarse) -> _Profiles:
     dt = t[1] - t[0]
     sigma = np.where(den_log < 0, dt / np.sqrt(np.abs(np.nan_to_num(den_log, nan=-1.0))), np.nan)
     return _Profiles(np.asarray(centre, float), theta, r + t[0] + pos * dt, ok, sigma, in_img, nrm)
-
-
-def _log_parabola(g: np.ndarray):
-    """Each row's peak of g (n, m) to a fraction of a sample (exact for a Gaussian-blurred step's
-    derivative): ``(position (samples), peak, not at a window end, second difference of the logs)``."""
-    rows, k = np.arange(len(g)), np.argmax(g, axis=1)
-    kk = np.clip(k, 1, g.shape[1] - 2)
-    gm, g0, gp = g[rows, kk - 1], g[rows, kk], g[rows, kk + 1]
-    pos = (gm > 0) & (gp > 0) & (g0 > 0)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        lm, l0, lp = (np.log(np.where(pos, x, 1.0)) for x in (gm, g0, gp))
-        d2, den = lm - 2 * l0 + lp, gm - 2 * g0 + gp
-        off = np.where(
-            pos & (d2 < 0),
-            0.5 * (lm - lp) / np.where(d2 < 0, d2, -1),
-            np.where(den < 0, 0.5 * (gm - gp) / np.where(den < 0, den, -1), 0.0),
-        )
-    return kk + np.clip(off, -0.5, 0.5), g[rows, k], (k > 0) & (k < g.shape[1] - 1), np.where(pos, d2, np.nan)
 
 
 def _face_px(camera, prof: _Profiles, z) -> np.ndarray:

@@ -16,7 +16,7 @@ import numpy as np
 from ..camera import Camera
 from ..geometry import to_3d
 from ..imaging.transfer import Transfer, linearize
-from ._kernels import edge_peaks, window_grid
+from ._kernels import edge_peaks, median, window_grid
 from .bands import Band, Line, coarse_step_mm
 from .linefit import robust_line
 from .params import GuidedParams
@@ -71,7 +71,9 @@ def edge_points(
     t = np.linspace(-h, h, n_v)
     # exact projection of the window ends at every 8th column, linear in between: over a few
     # millimetres across and ~10 mm along, the map departs from linear by far less than 1e-3 px
-    knots = np.unique(np.r_[np.arange(0, n_u, 8), n_u - 1])
+    knots = np.arange(0, n_u, 8)
+    if knots[-1] != n_u - 1:
+        knots = np.append(knots, n_u - 1)
     ends = np.concatenate([band.start + u[knots, None] * band.d + (vc[knots, None] + e) * band.m for e in (-h, h)])
     pk = camera.project(to_3d(ends, z)).reshape(2, len(knots), 2)
     cols = np.arange(n_u)
@@ -84,18 +86,21 @@ def edge_points(
     nrm /= np.linalg.norm(nrm, axis=1, keepdims=True)
     gx, gy, ok_px = sample_gradient(gray, tr, px_x, px_y, crops=crops)
     # the derivative toward the formwork (grey levels per px), its peak and the log-parabola's offset
-    pk_pos, gmax, interior = edge_peaks(gx, gy, nrm, s)
+    pk_pos, gmax, interior, _ = edge_peaks(gx, gy, nrm, np.full(n_u, float(s)))
     good_col = np.all(ok_px, axis=1)
     t_edge = t[0] + pk_pos * (t[1] - t[0])
     # contrast gate: a real step of the expected sign, not much weaker than along the rest of the side
-    med = np.median(gmax[good_col & interior]) if np.any(good_col & interior) else 0.0
+    seen = good_col & interior
+    med = median(gmax[seen]) if seen.any() else 0.0
     ok = good_col & interior & (gmax > 0) & (gmax >= 0.35 * med)
     return u, vc + t_edge, ok
 
 
 def sample_gradient(gray, tr: Transfer, px_x, px_y, sigma_px: float = 0.7, crops: list | None = None):
     """Gradient (per pixel) of the Gaussian-smoothed image in linear light, sampled (bicubic) at
-    float positions: the crop is linearised with the camera's transfer curve first.
+    float positions ``px_x``, ``px_y`` (any one shape S): ``(gx, gy, inside)``, float32 of shape S,
+    and whether each position lies in the image. The crop is linearised with the camera's transfer
+    curve first.
 
     ``crops``: gradient crops made so far for the same edge (its passes look at nearly the same
     pixels); one that holds the needed pixels is sampled instead of a new one. The pad covers the
