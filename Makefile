@@ -7,6 +7,7 @@ STAMP := $(VENV)/.installed
 .PHONY: install demo test lint fuzz bench validate clean system-deps station-bench station-shots
 
 $(STAMP): pyproject.toml setup.py src/formcheck/detect/_kernels.pyx
+	@command -v cc >/dev/null || { echo "the install compiles formcheck's inner loops: it needs a C compiler (apt-get install gcc)"; exit 1; }
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/pip install --quiet --upgrade pip
 	$(BIN)/pip install --quiet -e ".[test]"
@@ -66,4 +67,5 @@ station-shots: $(STAMP) system-deps
 	$(BIN)/python -m formcheck.station.screenshots --out docs/img
 
 clean:
-	rm -rf $(VENV) demo-output bench-output validate-output
+	rm -rf $(VENV) demo-output bench-output validate-output build
+	rm -f src/formcheck/detect/_kernels.c src/formcheck/detect/_kernels.*.so

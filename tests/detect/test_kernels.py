@@ -11,7 +11,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from formcheck.detect import _kernels as K
-from formcheck.detect.linefit import wls_line
+from formcheck.detect.linefit import tukey_weights, wls_line
 
 
 # ------------------------------------------------------------------ oracles (the NumPy forms)
@@ -42,15 +42,14 @@ def np_steps(C, B, t_rows, a, bi, bo):
 
 
 def np_column_peaks(G, thr, k=8):
+    """The NumPy form, with the ties at the k-th kept (argpartition dropped one of them at random)."""
     A = np.abs(G)
     Am, A0, Ap = A[:-2], A[1:-1], A[2:]
     cand = np.where((Am < A0) & (Ap <= A0) & (thr < A0), A0, -np.inf)
     k = min(k, cand.shape[0])
-    top = np.argpartition(-np.ascontiguousarray(cand.T), k - 1, axis=1)[:, :k].T
-    c = np.broadcast_to(np.arange(cand.shape[1]), top.shape)
-    val = cand[top, c]
-    keep = np.isfinite(val)
-    r, c = top[keep], c[keep]
+    kth = -np.partition(-cand, k - 1, axis=0)[k - 1]  # the k-th strongest per column
+    keep = np.isfinite(cand) & (cand >= kth[None, :])
+    r, c = np.nonzero(keep)
     a, b, cc = Am[r, c], A0[r, c], Ap[r, c]
     den = a - 2 * b + cc
     off = np.where(den < 0, 0.5 * (a - cc) / np.where(den < 0, den, -1), 0.0)
@@ -133,11 +132,7 @@ def np_irls(uu, vv, floor, tol0):
         if it > 0:
             beta, _ = wls_line(uu, vv, w)
         r = vv - (beta[0] + beta[1] * uu)
-        if it < 3:
-            rs = r[w > 0] if np.count_nonzero(w) > 5 else r
-            sig = max(1.4826 * float(np.median(np.abs(rs))), floor)
-        c = 4.685 * sig
-        w = np.where(np.abs(r) < c, (1 - (r / c) ** 2) ** 2, 0.0)
+        w, sig = tukey_weights(r, w, sig, it, floor)  # the live NumPy form (the circle fit's)
         if it > 2 and np.max(np.abs(w - w_old)) < 1e-3:
             break
     return beta, r, sig
@@ -195,20 +190,48 @@ def test_median_is_numpys(seed, n):
     x = rng.normal(size=n)
     if n > 3:
         x[: n // 3] = x[0]  # ties
-    assert K.median(x.copy()) == np.median(x)
+    x.setflags(write=False)  # read-only input is fine, and left as it was
+    assert K.median(x) == np.median(x)
+
+
+def test_median_of_nothing_or_with_a_nan_is_nan():
+    assert np.isnan(K.median(np.zeros(0)))
+    assert np.isnan(K.median(np.array([3.0, np.nan, 1.0, 2.0])))
 
 
 @settings(max_examples=40, deadline=None)
-@given(seed=st.integers(0, 2**31 - 1), n=st.integers(3, 120), nu=st.integers(1, 64), thr=st.floats(0.0, 0.3))
-def test_column_peaks_are_numpys(seed, n, nu, thr):
+@given(
+    seed=st.integers(0, 2**31 - 1),
+    n=st.integers(3, 120),
+    nu=st.integers(1, 64),
+    thr=st.floats(0.0, 0.3),
+    at_a_value=st.booleans(),
+)
+def test_column_peaks_are_numpys(seed, n, nu, thr, at_a_value):
     rng = np.random.default_rng(seed)
     G = rng.normal(0, 0.1, (n, nu)).astype(np.float32)
+    if at_a_value:  # a threshold equal to a sample's size: compared in float32 either way
+        thr = float(np.abs(G).flat[rng.integers(G.size)])
     row, col = K.column_peaks(G, thr, 8)
     row0, col0 = np_column_peaks(G, thr)
     # the same peaks; the order within the arrays is not part of the result
     got = sorted(zip(col.tolist(), row.tolist()))
     want = sorted(zip(col0.tolist(), row0.tolist()))
     assert got == want
+
+
+def test_column_peaks_keep_every_peak_tied_with_the_kth():
+    """Log light comes in steps of the codes, so two peaks of one size are common: the k strongest
+    and any as strong as the k-th are kept, never one of them at random."""
+    G = np.zeros((30, 1), np.float32)
+    for r, a in ((3, 0.9), (8, 0.5), (13, 0.5), (18, 0.5), (23, 0.2)):
+        G[r, 0] = a
+    row, _ = K.column_peaks(G, 0.1, 2)
+    assert sorted(np.rint(row).astype(int)) == [3, 8, 13, 18]
+    row, _ = K.column_peaks(G, 0.1, 1)
+    assert list(np.rint(row).astype(int)) == [3]
+    row, _ = K.column_peaks(G, 0.1, 8)
+    assert len(row) == 5
 
 
 @settings(max_examples=40, deadline=None)
@@ -229,6 +252,22 @@ def test_hough_lines_are_numpys(seed, n_lines, clutter):
     np.testing.assert_allclose(got, want, rtol=0, atol=1e-9)
 
 
+def test_hough_lines_without_a_refit_and_at_the_bands_ends():
+    """A cell of points stacked at one u (no slope to refit) or of fewer than three keeps the cell's
+    own line; lines in the first and last bins clear the bins up to the band's ends only."""
+    dv, V0, nb = 1.5, 0.0, 40
+    slopes = np.array([-0.01, 0.0, 0.01])
+    uu = np.r_[np.zeros(14), [-100.0, 100.0], np.linspace(-500, 500, 5)]
+    v_pt = np.r_[np.full(14, 0.5), [58.9, 58.9], np.full(5, 30.2)]
+    got = K.hough_lines(uu, v_pt, slopes, V0, dv, nb, 1.5, 12, 2)
+    want = np_hough(uu, v_pt, slopes, V0, dv, nb, 1.5, 12, 2)
+    assert got.shape == want.shape and len(got) >= 3
+    np.testing.assert_allclose(got, want, rtol=0, atol=1e-9)
+    assert K.hough_lines(uu, v_pt, slopes[:0], V0, dv, nb, 1.5, 12, 2).shape == (0, 3)
+    with pytest.raises(ValueError):
+        K.hough_lines(uu, v_pt[:-1], slopes, V0, dv, nb, 1.5, 12, 2)
+
+
 @settings(max_examples=40, deadline=None)
 @given(seed=st.integers(0, 2**31 - 1), n_u=st.integers(1, 50), n_v=st.integers(3, 25))
 def test_edge_peaks_are_numpys(seed, n_u, n_v):
@@ -247,6 +286,20 @@ def test_edge_peaks_are_numpys(seed, n_u, n_v):
     np.testing.assert_allclose(gmax, gmax0, rtol=1e-15, atol=0)
     np.testing.assert_allclose(pos, pos0, rtol=0, atol=1e-12)
     np.testing.assert_allclose(d2, d20, rtol=0, atol=1e-12)
+
+
+def test_edge_peaks_treat_nan_as_no_derivative_and_need_three_samples_for_a_position():
+    g = np.array([[0.0, np.nan, 2.0, 1.0], [np.nan, np.nan, np.nan, np.nan]], np.float32)
+    nrm = np.tile([1.0, 0.0], (2, 1))
+    pos, gmax, interior, d2 = K.edge_peaks(g, np.zeros_like(g), nrm, np.ones(2))
+    pos0, gmax0, interior0, d20 = np_peaks(g, np.zeros_like(g), nrm, np.ones(2))
+    np.testing.assert_array_equal(interior, interior0)
+    np.testing.assert_allclose(pos, pos0)
+    np.testing.assert_array_equal(gmax, gmax0)
+    # a window of two samples has no peak inside it (the side gets no points), as before
+    g2 = np.array([[1.0, 3.0], [2.0, 1.0]], np.float32)
+    _, gmax, interior, _ = K.edge_peaks(g2, np.zeros_like(g2), nrm, np.ones(2))
+    assert not interior.any() and list(gmax) == [3.0, 2.0]
 
 
 def test_edge_peaks_find_a_gaussian_blurred_step_exactly():

@@ -17,6 +17,14 @@ from libc.math cimport NAN, fabs, log, floor, ceil
 from libc.stdlib cimport malloc, free
 
 
+cdef void* _alloc(Py_ssize_t n_bytes) except NULL:
+    """malloc that raises MemoryError instead of returning NULL."""
+    cdef void* p = malloc(n_bytes if n_bytes > 0 else 1)
+    if p == NULL:
+        raise MemoryError()
+    return p
+
+
 # ------------------------------------------------------------------ order statistics
 cdef double _select(double* a, Py_ssize_t n, Py_ssize_t k) noexcept nogil:
     """The k-th smallest of a[0:n] (a is reordered): Hoare's quickselect, middle pivot."""
@@ -60,14 +68,17 @@ cdef double _median(double* a, Py_ssize_t n) noexcept nogil:
     return (lo_ + hi_) / 2.0
 
 
-def median(double[::1] x):
-    """np.median of a 1-D float64 array (for the tests)."""
+def median(const double[::1] x):
+    """np.median of a 1-D float64 array: NaN when it is empty or holds a NaN."""
     cdef Py_ssize_t n = x.shape[0]
     if n == 0:
         return NAN
-    cdef double* buf = <double*> malloc(n * sizeof(double))
+    cdef double* buf = <double*> _alloc(n * sizeof(double))
     cdef Py_ssize_t i
     for i in range(n):
+        if x[i] != x[i]:
+            free(buf)
+            return NAN
         buf[i] = x[i]
     cdef double m = _median(buf, n)
     free(buf)
@@ -131,6 +142,8 @@ def band_steps(const float[:, ::1] C, const float[:, ::1] D, const double[:, ::1
         raise ValueError("band_steps: C, D and B must have the same columns")
     if bi.shape[0] != n_t or bo.shape[0] != n_t:
         raise ValueError("band_steps: t_rows, bi and bo must have the same length")
+    if nv < 1:
+        raise ValueError("band_steps: a band needs at least one row")
     m_arr = np.full((n_l, n_t), np.nan)
     g_arr = np.zeros((n_l, n_t))
     cdef double[:, ::1] m = m_arr
@@ -143,8 +156,8 @@ def band_steps(const float[:, ::1] C, const float[:, ::1] D, const double[:, ::1
     cdef float ymax_f = <float> (<double> nv - 1e-3)
     cdef float af = <float> a
     cdef double lim = <double> nv - 0.5
-    cdef double* d = <double*> malloc(nu * sizeof(double))
-    cdef double* s = <double*> malloc(nu * sizeof(double))
+    cdef double* d = <double*> _alloc(nu * sizeof(double))
+    cdef double* s = <double*> _alloc(nu * sizeof(double))
     cdef Py_ssize_t i, k, c, n_ok
     cdef float p
     cdef double lo0, hi1, hi, lo, med, den_o, den_i, sm
@@ -159,7 +172,7 @@ def band_steps(const float[:, ::1] C, const float[:, ::1] D, const double[:, ::1
                     p = <float> (B[i, c] + t_rows[k])
                     lo0 = <double> p - bi[k]
                     hi1 = <double> p + bo[k]
-                    if lo0 < -0.5 or hi1 > lim:
+                    if not (lo0 >= -0.5 and hi1 <= lim):  # NaN too
                         ok = False
                         break
                     hi = (_integral_d(Cp, Dp, nu, ymax_d, hi1, c)
@@ -201,6 +214,8 @@ def window_grid(const double[:, ::1] pe0, const double[:, ::1] pe1, const float[
     x, y : ndarray, shape (n_u, n_v), float32
     """
     cdef Py_ssize_t n_u = pe0.shape[0], n_v = w.shape[0], i, j
+    if pe1.shape[0] != n_u or pe0.shape[1] != 2 or pe1.shape[1] != 2:
+        raise ValueError("window_grid: pe0 and pe1 must both be (n_u, 2)")
     x_arr = np.empty((n_u, n_v), np.float32)
     y_arr = np.empty((n_u, n_v), np.float32)
     cdef float[:, ::1] x = x_arr
@@ -245,8 +260,8 @@ def edge_peaks(const float[:, ::1] gx, const float[:, ::1] gy, const double[:, :
         edge's blur, in samples, is ``1 / sqrt(-d2)``.
     """
     cdef Py_ssize_t n_u = gx.shape[0], n_v = gx.shape[1], i, j, k, kk
-    if n_v < 3 or gy.shape[0] != n_u or gy.shape[1] != n_v:
-        raise ValueError("edge_peaks: gx and gy of one shape, windows of at least 3 samples")
+    if gy.shape[0] != n_u or gy.shape[1] != n_v or n_v < 1:
+        raise ValueError("edge_peaks: gx and gy must be of one shape, windows of at least one sample")
     if nrm.shape[0] != n_u or nrm.shape[1] != 2 or sign.shape[0] != n_u:
         raise ValueError("edge_peaks: nrm and sign need one row per column")
     pos_arr = np.zeros(n_u)
@@ -274,6 +289,9 @@ def edge_peaks(const float[:, ::1] gx, const float[:, ::1] gy, const double[:, :
                     k = j
             gmax[i] = best
             interior[i] = 0 < k < n_v - 1
+            if n_v < 3:  # no sample either side of the peak: no position, never interior
+                pos[i] = k
+                continue
             kk = k
             if kk < 1:
                 kk = 1
@@ -313,7 +331,8 @@ def edge_peaks(const float[:, ::1] gx, const float[:, ::1] gy, const double[:, :
 # ------------------------------------------------------------------ robust line fit
 cdef void _wls(const double* x, const double* y, const double* w, Py_ssize_t n,
                double* a, double* b) noexcept nogil:
-    """Weighted least-squares line y = a + b·x (``linefit.wls_line``'s estimate)."""
+    """Weighted least-squares line y = a + b·x (:func:`formcheck.detect.linefit.wls_line`'s estimate,
+    summed in order)."""
     cdef double sw = 0, sx = 0, sy = 0, sxx = 0, sxy = 0, det
     cdef Py_ssize_t i
     for i in range(n):
@@ -329,8 +348,9 @@ cdef void _wls(const double* x, const double* y, const double* w, Py_ssize_t n,
 
 cdef void _initial_line(const double* u, const double* v, Py_ssize_t n, double tol, double* buf,
                         double* a, double* b) noexcept nogil:
-    """``linefit.initial_line`` (six stretches): through the medians of two stretches, the pair
-    whose line has the most points within ``tol``."""
+    """A starting line that follows the majority of the points, not a compromise between two
+    stretches: through the medians of two of six stretches of the side, the pair whose line has the
+    most points within ``tol`` (the first such pair; ``np_initial_line`` in the tests)."""
     cdef Py_ssize_t n_seg = 6, m = n // n_seg, q, i, j, r, cnt, best = -1
     cdef double mu[6]
     cdef double mv[6]
@@ -372,7 +392,7 @@ cdef void _initial_line(const double* u, const double* v, Py_ssize_t n, double t
 
 
 def tukey_irls(const double[::1] u, const double[::1] v, double floor_, double tol0, int n_iter=8):
-    """The iterations of ``linefit.robust_line``: a starting line through the majority of the
+    """The iterations of :func:`formcheck.detect.linefit.robust_line`: a starting line through the majority of the
     points, then Tukey's biweight (c = 4.685 scales), the scale re-estimated in the first three
     iterations only, until the weights settle.
 
@@ -401,9 +421,9 @@ def tukey_irls(const double[::1] u, const double[::1] v, double floor_, double t
         raise ValueError("tukey_irls: u and v must be of one length, at least 1")
     r_arr = np.empty(n)
     cdef double[::1] r = r_arr
-    cdef double* w = <double*> malloc(n * sizeof(double))
-    cdef double* w_old = <double*> malloc(n * sizeof(double))
-    cdef double* buf = <double*> malloc(n * sizeof(double))
+    cdef double* w = <double*> _alloc(n * sizeof(double))
+    cdef double* w_old = <double*> _alloc(n * sizeof(double))
+    cdef double* buf = <double*> _alloc(n * sizeof(double))
     cdef double a = 0, b = 0, sig = floor_, c, q, dw, mx
     with nogil:
         _initial_line(&u[0], &v[0], n, tol0, buf, &a, &b)
@@ -456,8 +476,9 @@ def tukey_irls(const double[::1] u, const double[::1] v, double floor_, double t
 
 # ------------------------------------------------------------------ straight lines in a band (coarse)
 def column_peaks(const float[:, ::1] G, double thr, int k=8):
-    """Up to ``k`` local maxima of |G| per column above ``thr``, the strongest, each refined by a
-    parabola through its three samples (``coarse._column_peaks``).
+    """The ``k`` strongest local maxima of |G| per column above ``thr``, and any as strong as the
+    k-th (log light comes in steps of the codes: ties are common, and which of them to drop is not a
+    question the image answers), each refined by a parabola through its three samples.
 
     Parameters
     ----------
@@ -467,19 +488,20 @@ def column_peaks(const float[:, ::1] G, double thr, int k=8):
     Returns
     -------
     row : ndarray, shape (m,), float64
-        Each peak's row (0 .. n - 1, sub-row).
+        Each peak's row (0 .. n - 1, sub-row), column by column, strongest first.
     col : ndarray, shape (m,), intp
     """
-    cdef Py_ssize_t n = G.shape[0], nu = G.shape[1], c, r, q, j, m = 0, best
+    cdef Py_ssize_t n = G.shape[0], nu = G.shape[1], c, r, q, j, m = 0, best, n_keep
     cdef float am, a0, ap, den, off
+    cdef float thr_f = <float> thr  # compared in float32, as NumPy did
     if n < 3 or k < 1:
         return np.zeros(0), np.zeros(0, np.intp)
-    row_arr = np.empty(nu * k)
-    col_arr = np.empty(nu * k, np.intp)
+    row_arr = np.empty(nu * n)
+    col_arr = np.empty(nu * n, np.intp)
     cdef double[::1] row = row_arr
     cdef Py_ssize_t[::1] col = col_arr
-    cdef Py_ssize_t* cand = <Py_ssize_t*> malloc(n * sizeof(Py_ssize_t))
-    cdef float* val = <float*> malloc(n * sizeof(float))
+    cdef Py_ssize_t* cand = <Py_ssize_t*> _alloc(n * sizeof(Py_ssize_t))
+    cdef float* val = <float*> _alloc(n * sizeof(float))
     with nogil:
         for c in range(nu):
             q = 0
@@ -487,19 +509,27 @@ def column_peaks(const float[:, ::1] G, double thr, int k=8):
                 am = fabs(G[r - 1, c])
                 a0 = fabs(G[r, c])
                 ap = fabs(G[r + 1, c])
-                if am < a0 and ap <= a0 and thr < a0:
+                if am < a0 and ap <= a0 and thr_f < a0:
                     cand[q] = r
                     val[q] = a0
                     q += 1
-            # the k strongest (selection by repeated maximum: k and q are small)
-            for j in range(q if q < k else k):
+            # the strongest first (selection by repeated maximum, stable: k is small), while there are
+            # fewer than k or they tie with the k-th
+            n_keep = 0
+            for j in range(q):
+                if j >= k and val[j - 1] != val[k - 1]:
+                    break
                 best = j
                 for r in range(j + 1, q):
                     if val[r] > val[best]:
                         best = r
+                if j >= k and val[best] != val[k - 1]:
+                    break
                 if best != j:
                     val[j], val[best] = val[best], val[j]
                     cand[j], cand[best] = cand[best], cand[j]
+                n_keep += 1
+            for j in range(n_keep):
                 r = cand[j]
                 am = fabs(G[r - 1, c])
                 a0 = fabs(G[r, c])
@@ -543,17 +573,21 @@ def hough_lines(const double[::1] uu, const double[::1] v_pt, const double[::1] 
         Offset at u = 0 (mm), slope and votes of each line, strongest first.
     """
     cdef Py_ssize_t m = uu.shape[0], n_s = slopes.shape[0], i, j, b, jb, bb, lo, hi, q
+    if v_pt.shape[0] != m:
+        raise ValueError("hough_lines: uu and v_pt must be of one length")
+    if n_s == 0 or nb <= 0 or n_max <= 0:
+        return np.zeros((0, 3))
     acc_arr = np.zeros((n_s, nb))
     box_arr = np.zeros((n_s, nb))
     out_arr = np.zeros((n_max, 3))
     cdef double[:, ::1] acc = acc_arr
     cdef double[:, ::1] box = box_arr
     cdef double[:, ::1] out = out_arr
-    cdef double off, votes, v0, a, sl, umin, umax
+    cdef double off, votes, v0, a, sl, umin = 0.0, umax = 0.0
     cdef Py_ssize_t n_out = 0, n_near
-    cdef double* xs = <double*> malloc((m + 1) * sizeof(double))
-    cdef double* ys = <double*> malloc((m + 1) * sizeof(double))
-    cdef double* ws = <double*> malloc((m + 1) * sizeof(double))
+    cdef double* xs = <double*> _alloc((m + 1) * sizeof(double))
+    cdef double* ys = <double*> _alloc((m + 1) * sizeof(double))
+    cdef double* ws = <double*> _alloc((m + 1) * sizeof(double))
     with nogil:
         for j in range(n_s):
             for i in range(m):

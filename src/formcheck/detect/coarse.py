@@ -44,8 +44,8 @@ def _lines(
     log-light derivative, either sign): up to ``n_max`` ``(line, support)`` pairs, strongest first.
 
     The peaks: up to 8 local maxima of the derivative's size per column, above ``thr``
-    (:func:`formcheck.detect._kernels.column_peaks`). The vote
-    (:func:`formcheck.detect._kernels.hough_lines`): slopes a third of a step over the band's
+    (and any as strong as the 8th: :func:`formcheck.detect._kernels.column_peaks`). The vote
+    (:func:`formcheck.detect._kernels.hough_lines`): slopes three steps over the band's
     length apart, offsets a step apart, summed over three; each line found is refitted to its points
     and clears the offsets within 3 mm of it."""
     G = np.ascontiguousarray(np.diff(L, axis=0), dtype=np.float32)  # per dv, located at v[:-1] + dv/2
