@@ -1,7 +1,7 @@
 """The compiled inner loops (:mod:`formcheck.detect._kernels`) against the NumPy they replaced.
 
-The oracles below are the NumPy forms the detector used before its loops were compiled, kept here
-verbatim in their arithmetic. The band steps must agree to the bit (they round as NumPy does,
+The oracles (``numpy_forms.py``) are the NumPy forms the detector used before its loops were
+compiled, kept verbatim in their arithmetic. The band steps must agree to the bit (they round as NumPy does,
 float32 where NumPy kept float32); the others to the last bits of a sum's order.
 """
 
@@ -9,133 +9,10 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from numpy_forms import np_column_peaks, np_hough, np_irls, np_peaks, np_robust_line, np_steps
 
 from formcheck.detect import _kernels as K
-from formcheck.detect.linefit import tukey_weights, wls_line
-
-
-# ------------------------------------------------------------------ oracles (the NumPy forms)
-def np_integral(C, x):
-    nv = C.shape[0] - 1
-    cols = np.arange(C.shape[1])
-    Cf = C.ravel()
-    Df = np.vstack([np.diff(C, axis=0), np.zeros((1, C.shape[1]), np.float32)]).ravel()
-    y = np.clip(x + np.float32(0.5), 0.0, nv - 1e-3)
-    i0 = y.astype(np.intp)
-    f = y - i0
-    flat = i0 * C.shape[1] + cols
-    return np.take(Cf, flat) + f * np.take(Df, flat)
-
-
-def np_steps(C, B, t_rows, a, bi, bo):
-    nv = C.shape[0] - 1
-    p = (B[:, None, :] + t_rows[None, :, None]).astype(np.float32)
-    lo0 = p - bi[None, :, None]
-    hi1 = p + bo[None, :, None]
-    ok = (lo0.min(axis=2) >= -0.5) & (hi1.max(axis=2) <= nv - 0.5)
-    hi = (np_integral(C, hi1) - np_integral(C, p + a)) / (bo - a)[None, :, None]
-    lo = (np_integral(C, p - a) - np_integral(C, lo0)) / (bi - a)[None, :, None]
-    d = hi - lo
-    m = np.median(d, axis=2)
-    agree = np.mean((np.sign(d) == np.sign(m)[..., None]) & (np.abs(d) >= 0.5 * np.abs(m)[..., None]), axis=2)
-    return np.where(ok, m, np.nan), np.where(ok, agree, 0.0)
-
-
-def np_column_peaks(G, thr, k=8):
-    """The NumPy form, with the ties at the k-th kept (argpartition dropped one of them at random)."""
-    A = np.abs(G)
-    Am, A0, Ap = A[:-2], A[1:-1], A[2:]
-    cand = np.where((Am < A0) & (Ap <= A0) & (thr < A0), A0, -np.inf)
-    k = min(k, cand.shape[0])
-    kth = -np.partition(-cand, k - 1, axis=0)[k - 1]  # the k-th strongest per column
-    keep = np.isfinite(cand) & (cand >= kth[None, :])
-    r, c = np.nonzero(keep)
-    a, b, cc = Am[r, c], A0[r, c], Ap[r, c]
-    den = a - 2 * b + cc
-    off = np.where(den < 0, 0.5 * (a - cc) / np.where(den < 0, den, -1), 0.0)
-    return r + 1 + np.clip(off, -0.5, 0.5), c
-
-
-def np_hough(uu, v_pt, slopes, V0, dv, nb, min_votes, n_max, gap):
-    off = v_pt[None, :] - uu[None, :] * slopes[:, None]
-    bins = np.floor((off - V0) / dv).astype(int)
-    okb = (bins >= 0) & (bins < nb)
-    ja = np.repeat(np.arange(len(slopes))[:, None], len(uu), axis=1)
-    acc = np.bincount(ja[okb] * nb + bins[okb], minlength=len(slopes) * nb).reshape(len(slopes), nb).astype(float)
-    acc = np.pad(acc, ((0, 0), (1, 1)))
-    acc = acc[:, :-2] + acc[:, 1:-1] + acc[:, 2:]
-    out = []
-    for _ in range(n_max):
-        j, b = np.unravel_index(int(np.argmax(acc)), acc.shape)
-        votes = acc[j, b]
-        if votes < min_votes:
-            break
-        v0 = V0 + (b + 0.5) * dv
-        near = np.abs(v_pt - (v0 + uu * slopes[j])) < 2.0 * dv
-        if near.sum() >= 3 and np.ptp(uu[near]) > 0:
-            (v0r, sl), _ = wls_line(uu[near], v_pt[near], np.ones(int(near.sum())))
-        else:
-            v0r, sl = v0, slopes[j]
-        acc[:, max(0, b - gap) : b + gap + 1] = -1
-        out.append((v0r, sl, votes))
-    return np.array(out).reshape(-1, 3)
-
-
-def np_peaks(gx, gy, nrm, s):
-    n_u, n_v = gx.shape
-    g = np.nan_to_num(s[:, None] * (gx * nrm[:, None, 0] + gy * nrm[:, None, 1]))
-    k = np.argmax(g, axis=1)
-    rows = np.arange(n_u)
-    gmax = g[rows, k]
-    interior = (k > 0) & (k < n_v - 1)
-    kk = np.clip(k, 1, n_v - 2)
-    gm, g0, gp = g[rows, kk - 1], g[rows, kk], g[rows, kk + 1]
-    pos = (gm > 0) & (gp > 0) & (g0 > 0)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        lm, l0, lp = np.log(np.where(pos, gm, 1)), np.log(np.where(pos, g0, 1)), np.log(np.where(pos, gp, 1))
-        den_log = lm - 2 * l0 + lp
-        den = gm - 2 * g0 + gp
-        off = np.where(
-            pos & (den_log < 0),
-            0.5 * (lm - lp) / np.where(den_log < 0, den_log, -1),
-            np.where(den < 0, 0.5 * (gm - gp) / np.where(den < 0, den, -1), 0.0),
-        )
-    return kk + np.clip(off, -0.5, 0.5), gmax, interior, np.where(pos, den_log, np.nan)
-
-
-def np_initial_line(uu, vv, tol, n_seg=6):
-    m = len(uu) // n_seg
-    if m < 3:
-        return wls_line(uu, vv, np.ones_like(uu))[0]
-    med = np.column_stack(
-        [np.median(uu[: m * n_seg].reshape(n_seg, m), axis=1), np.median(vv[: m * n_seg].reshape(n_seg, m), axis=1)]
-    )
-    i, j = np.triu_indices(len(med), 1)
-    du = med[j, 0] - med[i, 0]
-    good = du != 0
-    if not np.any(good):
-        return wls_line(uu, vv, np.ones_like(uu))[0]
-    i, j, du = i[good], j[good], du[good]
-    b = (med[j, 1] - med[i, 1]) / du
-    a = med[i, 1] - b * med[i, 0]
-    counts = (np.abs(vv[None, :] - (a[:, None] + b[:, None] * uu[None, :])) < tol).sum(axis=1)
-    k = int(np.argmax(counts))
-    return np.array([a[k], b[k]])
-
-
-def np_irls(uu, vv, floor, tol0):
-    beta = np_initial_line(uu, vv, tol0)
-    w = np.ones_like(uu)
-    sig = floor
-    for it in range(8):
-        w_old = w
-        if it > 0:
-            beta, _ = wls_line(uu, vv, w)
-        r = vv - (beta[0] + beta[1] * uu)
-        w, sig = tukey_weights(r, w, sig, it, floor)  # the live NumPy form (the circle fit's)
-        if it > 2 and np.max(np.abs(w - w_old)) < 1e-3:
-            break
-    return beta, r, sig
+from formcheck.detect.linefit import robust_line
 
 
 # ------------------------------------------------------------------ band data
@@ -342,3 +219,35 @@ def test_tukey_irls_is_numpys(seed, n, frac_out):
     np.testing.assert_allclose(beta, beta0, rtol=1e-9, atol=1e-9)
     np.testing.assert_allclose(r, r0, rtol=0, atol=1e-8)
     assert sig == pytest.approx(sig0, rel=1e-9, abs=1e-12)
+
+
+@settings(max_examples=40, deadline=None)
+@given(
+    seed=st.integers(0, 2**31 - 1),
+    n=st.integers(3, 1500),
+    frac_out=st.floats(0.0, 0.6),
+    stretch=st.booleans(),
+    gsd=st.sampled_from([0.6, 1.5, 3.0]),
+)
+def test_robust_line_is_numpys(seed, n, frac_out, stretch, gsd):
+    rng = np.random.default_rng(seed)
+    u = np.sort(rng.uniform(0, 3000, n))
+    v = 0.5 + 2e-4 * u + rng.normal(0, 0.05, n) + 0.2 * np.sin(u / 300.0)  # noise and a slow wave
+    out = rng.random(n) < frac_out
+    v[out] += rng.uniform(-20, 20, int(out.sum()))
+    if stretch:  # a displaced stretch: the off-line report
+        v[n // 3 : n // 2] += 3.0
+    ok = rng.random(n) > 0.1
+    got, want = robust_line(u, v, ok, gsd), np_robust_line(u, v, ok, gsd)
+    assert (got is None) == (want is None)
+    if got is None:
+        return
+    np.testing.assert_array_equal(got["inliers"], want["inliers"])
+    assert got["n"] == want["n"]
+    np.testing.assert_allclose(got["beta"], want["beta"], rtol=1e-9, atol=1e-9)
+    np.testing.assert_allclose(got["cov"], want["cov"], rtol=1e-7, atol=1e-15)
+    for key in ("rms", "straight", "wander", "wander_excess"):
+        assert got[key] == pytest.approx(want[key], rel=1e-7, abs=1e-9), key
+    assert (got["off_line"] is None) == (want["off_line"] is None)
+    if got["off_line"] is not None:
+        np.testing.assert_allclose(got["off_line"], want["off_line"], rtol=1e-9, atol=1e-9)

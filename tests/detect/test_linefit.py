@@ -3,9 +3,10 @@ robust fit through clutter."""
 
 import numpy as np
 import pytest
+from numpy_forms import wls_line  # the closed form the kernels' least squares follow
 
 from formcheck.detect._kernels import tukey_irls
-from formcheck.detect.linefit import robust_line, wls_line
+from formcheck.detect.linefit import robust_line
 
 
 @pytest.mark.parametrize("seed", range(5))

@@ -33,3 +33,19 @@ def hough_lines(
     n_max: int,
     gap: int,
 ) -> NDArray[np.float64]: ...
+def line_fit(
+    u: NDArray[np.float64], v: NDArray[np.float64], gsd: float
+) -> (
+    tuple[
+        NDArray[np.float64],
+        NDArray[np.float64],
+        float,
+        float,
+        float,
+        float,
+        NDArray[np.bool_],
+        NDArray[np.float64],
+        float,
+    ]
+    | None
+): ...

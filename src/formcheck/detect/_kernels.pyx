@@ -13,7 +13,7 @@ fresh process loads them with the module: no start-up cost.
 
 import numpy as np
 
-from libc.math cimport NAN, fabs, log, floor, ceil
+from libc.math cimport NAN, fabs, log, floor, ceil, rint, sqrt
 from libc.stdlib cimport malloc, free
 
 
@@ -640,3 +640,130 @@ def hough_lines(const double[::1] uu, const double[::1] v_pt, const double[::1] 
     free(ys)
     free(ws)
     return out_arr[:n_out].copy()
+
+
+# ------------------------------------------------------------------ the robust fit's result
+def line_fit(const double[::1] u, const double[::1] v, double gsd):
+    """``linefit.robust_line`` on points that are all to be used: the Tukey iterations
+    (:func:`tukey_irls`), the inliers (within 3 scales, at least a quarter pixel) refitted by least
+    squares, and what the residuals say of the edge.
+
+    Parameters
+    ----------
+    u, v : ndarray, shape (n,), float64
+        The points along the side and across it, mm, in order along it (n >= 5).
+    gsd : float
+        Ground sampling distance, mm per pixel.
+
+    Returns
+    -------
+    None when fewer than 5 points are inliers, else a tuple:
+    ``beta`` (2,) (intercept, slope), ``cov`` (2, 2) of them (the inliers' residual variance,
+    inflated by (1 + ρ)/(1 − ρ) for the correlation ρ of neighbouring residuals, times (XᵀX)⁻¹),
+    ``rms``, ``straight`` (largest excursion of the residuals averaged over about 50 mm),
+    ``wander`` (their RMS), ``wander_excess`` (beyond what the points' noise leaves in it), the
+    inlier mask (n,), the residuals about the iterations' line (n,), and the scale ``sig`` (mm).
+    """
+    cdef Py_ssize_t n = u.shape[0], i, n_in = 0, k, win, n_sm
+    if v.shape[0] != n or n < 5:
+        raise ValueError("line_fit: u and v must be of one length, at least 5")
+    floor_ = 0.05 * gsd
+    beta0, r_arr, sig = tukey_irls(u, v, floor_, max(0.25 * gsd, 3 * floor_))
+    cdef double[::1] r = r_arr
+    cdef double lim = max(3.0 * sig, 0.25 * gsd)
+    inl_arr = np.zeros(n, np.uint8)
+    cdef unsigned char[::1] inl = inl_arr
+    for i in range(n):
+        if fabs(r[i]) < lim:
+            inl[i] = 1
+            n_in += 1
+    if n_in < 5:
+        return None
+    cdef double* ui = <double*> _alloc(n_in * sizeof(double))
+    cdef double* vi = <double*> _alloc(n_in * sizeof(double))
+    cdef double* ri = <double*> _alloc(n_in * sizeof(double))
+    cdef double sw = 0, sx = 0, sy = 0, sxx = 0, sxy = 0, det, a, b, s2, m0, m1, c00, c11, c01, rho, infl
+    cdef double step, acc, sm, straight = 0, sm2 = 0, rms2 = 0, noise2
+    k = 0
+    for i in range(n):
+        if inl[i]:
+            ui[k] = u[i]
+            vi[k] = v[i]
+            k += 1
+    with nogil:
+        for i in range(n_in):  # least squares, unweighted, with (XᵀX)⁻¹
+            sw += 1.0
+            sx += ui[i]
+            sy += vi[i]
+            sxx += ui[i] * ui[i]
+            sxy += ui[i] * vi[i]
+        det = sw * sxx - sx * sx
+        b = (sw * sxy - sx * sy) / det
+        a = (sy - b * sx) / sw
+        s2 = 0
+        for i in range(n_in):
+            ri[i] = vi[i] - (a + b * ui[i])
+            s2 += ri[i] * ri[i]
+            rms2 += ri[i] * ri[i]
+        s2 /= (n_in - 2) if n_in > 2 else 1
+        rms2 /= n_in
+        # correlation of neighbouring residuals (linefit.neighbour_correlation)
+        rho = 0.0
+        if n_in > 10:
+            m0 = 0
+            m1 = 0
+            for i in range(n_in - 1):
+                m0 += ri[i]
+                m1 += ri[i + 1]
+            m0 /= n_in - 1
+            m1 /= n_in - 1
+            c00 = 0
+            c11 = 0
+            c01 = 0
+            for i in range(n_in - 1):
+                c00 += (ri[i] - m0) * (ri[i] - m0)
+                c11 += (ri[i + 1] - m1) * (ri[i + 1] - m1)
+                c01 += (ri[i] - m0) * (ri[i + 1] - m1)
+            if c00 * c11 > 0:
+                rho = c01 / sqrt(c00 * c11)
+                if rho < 0.0:
+                    rho = 0.0
+                if rho > 0.95:
+                    rho = 0.95
+        infl = (1 + rho) / (1 - rho)
+        # the residuals averaged over ~50 mm (a moving mean of win points)
+        step = 1.0
+        if n_in > 1:
+            for i in range(n_in - 1):
+                vi[i] = ui[i + 1] - ui[i]  # vi is free now: the steps along the side
+            step = _median(vi, n_in - 1)
+        win = <Py_ssize_t> rint(50.0 / (step if step > 1e-6 else 1e-6))
+        if win < 1:
+            win = 1
+        if n_in >= win:
+            n_sm = n_in - win + 1
+            acc = 0
+            for i in range(win):
+                acc += ri[i]
+            for k in range(n_sm):
+                if k > 0:
+                    acc += ri[k + win - 1] - ri[k - 1]
+                sm = acc / win
+                if fabs(sm) > straight:
+                    straight = fabs(sm)
+                sm2 += sm * sm
+            sm2 /= n_sm
+        else:
+            acc = 0
+            for i in range(n_in):
+                acc += ri[i]
+            sm = acc / n_in
+            straight = fabs(sm)
+            sm2 = sm * sm
+        noise2 = s2 * infl / (win if win < n_in else n_in)
+    free(ui)
+    free(vi)
+    free(ri)
+    cov = (s2 * infl / det) * np.array([[sxx, -sx], [-sx, sw]])
+    return (np.array([a, b]), cov, sqrt(rms2), straight, sqrt(sm2), sqrt(max(sm2 - noise2, 0.0)),
+            inl_arr.view(bool), r_arr, sig)

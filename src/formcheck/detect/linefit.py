@@ -9,10 +9,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from ._kernels import tukey_irls
+from ._kernels import line_fit
 
 __all__ = [
-    "wls_line",
     "robust_line",
     "tukey_weights",
     "neighbour_correlation",
@@ -20,16 +19,6 @@ __all__ = [
     "slope_var",
     "widen_at",
 ]
-
-
-def wls_line(x, y, w):
-    """Weighted least-squares line y = a + b·x in closed form: (a, b), and (XᵀWX)⁻¹ (2, 2)."""
-    sw, sx, sy = w.sum(), (w * x).sum(), (w * y).sum()
-    sxx, sxy = (w * x * x).sum(), (w * x * y).sum()
-    det = sw * sxx - sx * sx
-    b = (sw * sxy - sx * sy) / det
-    a = (sy - b * sx) / sw
-    return np.array([a, b]), np.array([[sxx, -sx], [-sx, sw]]) / det
 
 
 def tukey_weights(r, w, sig: float, it: int, floor: float, about_median: bool = False):
@@ -58,46 +47,33 @@ def neighbour_correlation(r) -> float:
 
 
 def robust_line(u, v, ok, gsd):
-    """Tukey IRLS fit of v = a + b·u on ok points; returns dict or None."""
-    uu, vv = u[ok], v[ok]
+    """Tukey IRLS fit of v = a + b·u on ok points (the compiled :func:`formcheck.detect._kernels.line_fit`);
+    returns dict or None.
+
+    The fit starts from the line through the majority of the points and reweighs them with Tukey's
+    biweight (the scale about the line, not the residuals' median: :func:`tukey_weights`); the
+    inliers (within 3 scales, at least a quarter pixel) are refitted by least squares. Their
+    residuals give the covariance (inflated for the correlation of neighbouring ones), the
+    straightness and the wander: the residuals averaged over ~50 mm, whose excess is what they hold
+    beyond the noise (a mean of win residuals of variance s2, correlated so, keeps s2·infl/win of it,
+    which the line's covariance already counts)."""
+    uu, vv = np.ascontiguousarray(u[ok], float), np.ascontiguousarray(v[ok], float)
     if len(uu) < 5:
         return None
-    floor = 0.05 * gsd
-    # the starting line through the majority of the points, then the Tukey iterations (the scale
-    # about the line, not the residuals' median: tukey_weights's)
-    uu, vv = np.ascontiguousarray(uu, float), np.ascontiguousarray(vv, float)
-    beta, r, sig = tukey_irls(uu, vv, floor, max(0.25 * gsd, 3 * floor))
-    inl = np.abs(r) < max(3.0 * sig, 0.25 * gsd)
-    if inl.sum() < 5:
+    out = line_fit(uu, vv, float(gsd))
+    if out is None:
         return None
-    ui = uu[inl]
-    beta, XtX_inv = wls_line(ui, vv[inl], np.ones(int(inl.sum())))
-    r_in = vv[inl] - (beta[0] + beta[1] * ui)
-    dof = max(inl.sum() - 2, 1)
-    s2 = float(r_in @ r_in / dof)
-    # correlation of neighbouring residuals along the side inflates the variance
-    rho = neighbour_correlation(r_in)
-    infl = (1 + rho) / (1 - rho)
-    cov = s2 * infl * XtX_inv
-    # straightness: residuals smoothed over ~50 mm, largest excursion
-    step = float(np.median(np.diff(ui))) if len(ui) > 1 else 1.0
-    win = max(int(round(50.0 / max(step, 1e-6))), 1)
-    sm = np.convolve(r_in, np.ones(win) / win, mode="valid") if len(r_in) >= win else np.array([np.mean(r_in)])
-    # the wander: the residuals smoothed over ~50 mm; its excess is what they hold beyond the noise (a
-    # mean of win residuals of variance s2, correlated as above, keeps s2·infl/win of it, which the
-    # line's covariance already counts)
-    noise2 = s2 * infl / min(win, len(r_in))
-    idx_ok = np.nonzero(ok)[0][inl]
+    beta, cov, rms, straight, wander, wander_excess, inl, r, sig = out
     return {
         "beta": beta,
         "cov": cov,
-        "rms": float(np.sqrt(np.mean(r_in**2))),
-        "straight": float(np.max(np.abs(sm))),
-        "wander": float(np.sqrt(np.mean(sm**2))),
-        "wander_excess": float(np.sqrt(max(float(np.mean(sm**2)) - noise2, 0.0))),
-        "u_in": ui,
-        "inliers": idx_ok,
-        "n": int(inl.sum()),
+        "rms": rms,
+        "straight": straight,
+        "wander": wander,
+        "wander_excess": wander_excess,
+        "u_in": uu[inl],
+        "inliers": np.nonzero(ok)[0][inl],
+        "n": int(np.count_nonzero(inl)),
         "off_line": off_line_stretch(r[~inl], np.nonzero(~inl)[0], len(uu), sig),
     }
 
