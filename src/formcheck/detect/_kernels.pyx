@@ -548,6 +548,19 @@ def column_peaks(const float[:, ::1] G, double thr, int k=8):
     return row_arr[:m].copy(), col_arr[:m].copy()
 
 
+cdef inline void _row_max(double[:, ::1] box, Py_ssize_t j, Py_ssize_t nb, double* rowmax,
+                          Py_ssize_t* rowarg) noexcept nogil:
+    """The largest cell of row j of box, and where it is (the first of equals)."""
+    cdef Py_ssize_t b, k = 0
+    cdef double mx = box[j, 0]
+    for b in range(1, nb):
+        if box[j, b] > mx:
+            mx = box[j, b]
+            k = b
+    rowmax[j] = mx
+    rowarg[j] = k
+
+
 def hough_lines(const double[::1] uu, const double[::1] v_pt, const double[::1] slopes, double V0, double dv,
                 Py_ssize_t nb, double min_votes, int n_max, Py_ssize_t gap):
     """Straight lines through points by a Hough vote over slope and offset (``coarse._lines``).
@@ -585,6 +598,8 @@ def hough_lines(const double[::1] uu, const double[::1] v_pt, const double[::1] 
     cdef double[:, ::1] out = out_arr
     cdef double off, votes, v0, a, sl, umin = 0.0, umax = 0.0
     cdef Py_ssize_t n_out = 0, n_near
+    cdef double* rowmax = <double*> _alloc(n_s * sizeof(double))
+    cdef Py_ssize_t* rowarg = <Py_ssize_t*> _alloc(n_s * sizeof(Py_ssize_t))
     cdef double* xs = <double*> _alloc((m + 1) * sizeof(double))
     cdef double* ys = <double*> _alloc((m + 1) * sizeof(double))
     cdef double* ws = <double*> _alloc((m + 1) * sizeof(double))
@@ -598,16 +613,16 @@ def hough_lines(const double[::1] uu, const double[::1] v_pt, const double[::1] 
         for j in range(n_s):
             for b in range(nb):
                 box[j, b] = acc[j, b] + (acc[j, b - 1] if b > 0 else 0.0) + (acc[j, b + 1] if b + 1 < nb else 0.0)
+        for j in range(n_s):  # each slope's strongest cell (the first of equals)
+            _row_max(box, j, nb, rowmax, rowarg)
         for q in range(n_max):
+            # the strongest cell, the first of equals in row-major order (np.argmax's)
             jb = 0
-            bb = 0
-            votes = box[0, 0]
-            for j in range(n_s):
-                for b in range(nb):
-                    if box[j, b] > votes:
-                        votes = box[j, b]
-                        jb = j
-                        bb = b
+            for j in range(1, n_s):
+                if rowmax[j] > rowmax[jb]:
+                    jb = j
+            bb = rowarg[jb]
+            votes = rowmax[jb]
             if votes < min_votes:
                 break
             v0 = V0 + (bb + 0.5) * dv
@@ -632,6 +647,8 @@ def hough_lines(const double[::1] uu, const double[::1] v_pt, const double[::1] 
             for j in range(n_s):
                 for b in range(lo, hi):
                     box[j, b] = -1.0
+                if lo <= rowarg[j] < hi:  # its strongest cell was cleared: look again
+                    _row_max(box, j, nb, rowmax, rowarg)
             out[n_out, 0] = a
             out[n_out, 1] = sl
             out[n_out, 2] = votes
@@ -639,6 +656,8 @@ def hough_lines(const double[::1] uu, const double[::1] v_pt, const double[::1] 
     free(xs)
     free(ys)
     free(ws)
+    free(rowmax)
+    free(rowarg)
     return out_arr[:n_out].copy()
 
 
