@@ -13,7 +13,7 @@ fresh process loads them with the module: no start-up cost.
 
 import numpy as np
 
-from libc.math cimport NAN, fabs, log, floor, ceil, rint, sqrt
+from libc.math cimport NAN, fabs, log, floor, rint, sqrt
 from libc.stdlib cimport malloc, free
 
 
@@ -702,7 +702,7 @@ def line_fit(const double[::1] u, const double[::1] v, double gsd):
     cdef double* vi = <double*> _alloc(n_in * sizeof(double))
     cdef double* ri = <double*> _alloc(n_in * sizeof(double))
     cdef double sw = 0, sx = 0, sy = 0, sxx = 0, sxy = 0, det, a, b, s2, m0, m1, c00, c11, c01, rho, infl
-    cdef double step, acc, sm, straight = 0, sm2 = 0, rms2 = 0, noise2
+    cdef double step, acc, sm, straight = 0, sm2 = 0, ss = 0, noise2
     k = 0
     for i in range(n):
         if inl[i]:
@@ -719,13 +719,10 @@ def line_fit(const double[::1] u, const double[::1] v, double gsd):
         det = sw * sxx - sx * sx
         b = (sw * sxy - sx * sy) / det
         a = (sy - b * sx) / sw
-        s2 = 0
         for i in range(n_in):
             ri[i] = vi[i] - (a + b * ui[i])
-            s2 += ri[i] * ri[i]
-            rms2 += ri[i] * ri[i]
-        s2 /= (n_in - 2) if n_in > 2 else 1
-        rms2 /= n_in
+            ss += ri[i] * ri[i]
+        s2 = ss / (n_in - 2)  # n_in >= 5
         # correlation of neighbouring residuals (linefit.neighbour_correlation)
         rho = 0.0
         if n_in > 10:
@@ -784,5 +781,5 @@ def line_fit(const double[::1] u, const double[::1] v, double gsd):
     free(vi)
     free(ri)
     cov = (s2 * infl / det) * np.array([[sxx, -sx], [-sx, sw]])
-    return (np.array([a, b]), cov, sqrt(rms2), straight, sqrt(sm2), sqrt(max(sm2 - noise2, 0.0)),
+    return (np.array([a, b]), cov, sqrt(ss / n_in), straight, sqrt(sm2), sqrt(max(sm2 - noise2, 0.0)),
             inl_arr.view(bool), r_arr, sig)

@@ -95,7 +95,7 @@ class BandSums:
         a = a_mm / dv
         bi = np.maximum(a + 1.0, np.broadcast_to(np.asarray(b_in_mm, float), t.shape) / dv)
         bo = np.maximum(a + 1.0, np.broadcast_to(np.asarray(b_out_mm, float), t.shape) / dv)
-        B = np.ascontiguousarray(B, dtype=float).reshape(-1, self.C.shape[1])
+        B = np.ascontiguousarray(B, dtype=float)
         return band_steps(self.C, self.D, B, np.ascontiguousarray(t / dv), float(a), bi, bo)
 
 

@@ -1,6 +1,7 @@
-"""Line fits of edge points: closed-form weighted least squares, and a robust (Tukey) fit that
-starts from the line through the majority of the points and reports a long stretch standing off it
-(its iterations are compiled: :func:`formcheck.detect._kernels.tukey_irls`).
+"""Line fits of edge points: a robust (Tukey) fit that starts from the line through the majority of
+the points and reports a long stretch standing off it (compiled: :func:`formcheck.detect._kernels.line_fit`),
+and the pieces the circle fit shares with it (Tukey weights, the neighbours' correlation, the
+off-line stretch) and the variances read from a fitted line.
 
 Lines are ``v = a + b·u`` in a band's frame (mm; :mod:`formcheck.detect.bands`).
 """

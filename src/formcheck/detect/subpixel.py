@@ -92,7 +92,7 @@ def edge_points(
     # contrast gate: a real step of the expected sign, not much weaker than along the rest of the side
     seen = good_col & interior
     med = median(gmax[seen]) if seen.any() else 0.0
-    ok = good_col & interior & (gmax > 0) & (gmax >= 0.35 * med)
+    ok = seen & (gmax > 0) & (gmax >= 0.35 * med)
     return u, vc + t_edge, ok
 
 
