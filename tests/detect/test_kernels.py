@@ -60,12 +60,14 @@ def test_band_steps_find_a_step_and_refuse_windows_off_the_band():
         K.band_steps(C, D, np.zeros((1, 39)), np.zeros(1), 1.0, np.full(1, 3.0), np.full(1, 3.0))
 
 
-@settings(max_examples=80, deadline=None)
-@given(seed=st.integers(0, 2**31 - 1), n=st.integers(1, 300))
-def test_median_is_numpys(seed, n):
+@settings(max_examples=120, deadline=None)
+@given(seed=st.integers(0, 2**31 - 1), n=st.integers(1, 300), levels=st.integers(0, 6))
+def test_median_is_numpys(seed, n, levels):
+    """Exact, also among many ties (a few levels: the partitions' runs of the pivot's equals, and
+    the middle pair split across a partition's border)."""
     rng = np.random.default_rng(seed)
-    x = rng.normal(size=n)
-    if n > 3:
+    x = rng.normal(size=n) if levels == 0 else rng.integers(0, levels, n).astype(float)
+    if n > 3 and levels == 0:
         x[: n // 3] = x[0]  # ties
     x.setflags(write=False)  # read-only input is fine, and left as it was
     assert K.median(x) == np.median(x)

@@ -13,7 +13,7 @@ fresh process loads them with the module: no start-up cost.
 
 import numpy as np
 
-from libc.math cimport NAN, fabs, log, floor, rint, sqrt
+from libc.math cimport INFINITY, NAN, fabs, log, floor, rint, sqrt
 from libc.stdlib cimport malloc, free
 
 
@@ -26,46 +26,77 @@ cdef void* _alloc(Py_ssize_t n_bytes) except NULL:
 
 
 # ------------------------------------------------------------------ order statistics
-cdef double _select(double* a, Py_ssize_t n, Py_ssize_t k) noexcept nogil:
-    """The k-th smallest of a[0:n] (a is reordered): Hoare's quickselect, middle pivot."""
-    cdef Py_ssize_t lo = 0, hi = n - 1, i, j
-    cdef double pivot, tmp
-    while lo < hi:
-        pivot = a[(lo + hi) >> 1]
-        i = lo
-        j = hi
-        while i <= j:
-            while a[i] < pivot:
-                i += 1
-            while pivot < a[j]:
-                j -= 1
-            if i <= j:
-                tmp = a[i]; a[i] = a[j]; a[j] = tmp
-                i += 1
-                j -= 1
-        if k <= j:
-            hi = j
-        elif k >= i:
-            lo = i
+cdef void _kth2(double* a, double* b, Py_ssize_t n, Py_ssize_t k, double* out) noexcept nogil:
+    """``out[0]``, ``out[1]``: the k-th and (k+1)-th smallest of a[0:n] (0 <= k < n; ``out[1]`` is
+    INFINITY when k = n - 1), exactly; a and b (n each) are scratch, overwritten.
+
+    Three-way partitions about the median of three, without branches on the data (each value is
+    stored on both sides of the buffer, and only its side's count moves), then an insertion sort of
+    the last few. The smallest value left out above the part kept (the last pivot gone below)
+    is the (k+1)-th when the k-th ends the part."""
+    cdef Py_ssize_t i, j, nl, ng
+    cdef double pivot, x, p0, p1, p2, tmp, upper = INFINITY
+    cdef double* src = a
+    cdef double* dst = b
+    cdef double* sw
+    while n > 12:
+        p0 = src[0]
+        p1 = src[n >> 1]
+        p2 = src[n - 1]
+        if p0 > p1:
+            tmp = p0; p0 = p1; p1 = tmp
+        if p1 > p2:
+            p1 = p2
+            if p0 > p1:
+                p1 = p0
+        pivot = p1
+        nl = 0
+        ng = n - 1
+        for i in range(n):
+            x = src[i]
+            dst[nl] = x
+            nl += x < pivot
+            dst[ng] = x
+            ng -= x > pivot
+        # dst[0:nl] < pivot < dst[ng + 1:n]; the nl..ng between stand for the pivot's equals
+        if k < nl:
+            upper = pivot
+            n = nl
+            sw = src; src = dst; dst = sw
+        elif k <= ng:
+            out[0] = pivot
+            if k < ng:
+                out[1] = pivot
+            else:
+                for i in range(ng + 1, n):
+                    if dst[i] < upper:
+                        upper = dst[i]
+                out[1] = upper
+            return
         else:
-            return a[k]
-    return a[k]
+            k -= ng + 1
+            n -= ng + 1
+            sw = src; src = dst + ng + 1; dst = sw
+    for i in range(1, n):
+        x = src[i]
+        j = i - 1
+        while j >= 0 and src[j] > x:
+            src[j + 1] = src[j]
+            j -= 1
+        src[j + 1] = x
+    out[0] = src[k]
+    out[1] = src[k + 1] if k + 1 < n else upper
 
 
-cdef double _median(double* a, Py_ssize_t n) noexcept nogil:
-    """np.median of a[0:n] (n >= 1; a is reordered): the middle value, or the mean of the two."""
-    cdef Py_ssize_t h = n >> 1
-    cdef double hi_, lo_
-    cdef Py_ssize_t i
-    hi_ = _select(a, n, h)
+cdef double _median(double* a, double* b, Py_ssize_t n) noexcept nogil:
+    """np.median of a[0:n] (n >= 1, no NaN; a and b, n each, are scratch, overwritten): the middle
+    value, or the mean of the two middle ones."""
+    cdef double o[2]
     if n & 1:
-        return hi_
-    # the largest of the lower half (quickselect left a[0:h] <= a[h])
-    lo_ = a[0]
-    for i in range(1, h):
-        if a[i] > lo_:
-            lo_ = a[i]
-    return (lo_ + hi_) / 2.0
+        _kth2(a, b, n, n >> 1, o)
+        return o[0]
+    _kth2(a, b, n, (n >> 1) - 1, o)
+    return (o[0] + o[1]) / 2.0
 
 
 def median(const double[::1] x):
@@ -73,14 +104,14 @@ def median(const double[::1] x):
     cdef Py_ssize_t n = x.shape[0]
     if n == 0:
         return NAN
-    cdef double* buf = <double*> _alloc(n * sizeof(double))
+    cdef double* buf = <double*> _alloc(2 * n * sizeof(double))
     cdef Py_ssize_t i
     for i in range(n):
         if x[i] != x[i]:
             free(buf)
             return NAN
         buf[i] = x[i]
-    cdef double m = _median(buf, n)
+    cdef double m = _median(buf, buf + n, n)
     free(buf)
     return m
 
@@ -157,7 +188,7 @@ def band_steps(const float[:, ::1] C, const float[:, ::1] D, const double[:, ::1
     cdef float af = <float> a
     cdef double lim = <double> nv - 0.5
     cdef double* d = <double*> _alloc(nu * sizeof(double))
-    cdef double* s = <double*> _alloc(nu * sizeof(double))
+    cdef double* s = <double*> _alloc(2 * nu * sizeof(double))
     cdef Py_ssize_t i, k, c, n_ok
     cdef float p
     cdef double lo0, hi1, hi, lo, med, den_o, den_i, sm
@@ -184,7 +215,7 @@ def band_steps(const float[:, ::1] C, const float[:, ::1] D, const double[:, ::1
                     continue
                 for c in range(nu):
                     s[c] = d[c]
-                med = _median(s, nu)
+                med = _median(s, s + nu, nu)
                 m[i, k] = med
                 sm = (med > 0) - (med < 0)
                 n_ok = 0
@@ -365,10 +396,10 @@ cdef void _initial_line(const double* u, const double* v, Py_ssize_t n, double t
     for q in range(n_seg):
         for i in range(m):
             buf[i] = u[q * m + i]
-        mu[q] = _median(buf, m)
+        mu[q] = _median(buf, buf + m, m)
         for i in range(m):
             buf[i] = v[q * m + i]
-        mv[q] = _median(buf, m)
+        mv[q] = _median(buf, buf + m, m)
     for i in range(n_seg):
         for j in range(i + 1, n_seg):
             du = mu[j] - mu[i]
@@ -423,7 +454,7 @@ def tukey_irls(const double[::1] u, const double[::1] v, double floor_, double t
     cdef double[::1] r = r_arr
     cdef double* w = <double*> _alloc(n * sizeof(double))
     cdef double* w_old = <double*> _alloc(n * sizeof(double))
-    cdef double* buf = <double*> _alloc(n * sizeof(double))
+    cdef double* buf = <double*> _alloc(2 * n * sizeof(double))
     cdef double a = 0, b = 0, sig = floor_, c, q, dw, mx
     with nogil:
         _initial_line(&u[0], &v[0], n, tol0, buf, &a, &b)
@@ -452,7 +483,7 @@ def tukey_irls(const double[::1] u, const double[::1] v, double floor_, double t
                     for i in range(n):
                         buf[i] = fabs(r[i])
                     m_w = n
-                sig = 1.4826 * _median(buf, m_w)
+                sig = 1.4826 * _median(buf, buf + n, m_w)
                 if sig < floor_:
                     sig = floor_
             c = 4.685 * sig
@@ -701,6 +732,7 @@ def line_fit(const double[::1] u, const double[::1] v, double gsd):
     cdef double* ui = <double*> _alloc(n_in * sizeof(double))
     cdef double* vi = <double*> _alloc(n_in * sizeof(double))
     cdef double* ri = <double*> _alloc(n_in * sizeof(double))
+    cdef double* scratch = <double*> _alloc(n_in * sizeof(double))
     cdef double sw = 0, sx = 0, sy = 0, sxx = 0, sxy = 0, det, a, b, s2, m0, m1, c00, c11, c01, rho, infl
     cdef double step, acc, sm, straight = 0, sm2 = 0, ss = 0, noise2
     k = 0
@@ -752,7 +784,7 @@ def line_fit(const double[::1] u, const double[::1] v, double gsd):
         if n_in > 1:
             for i in range(n_in - 1):
                 vi[i] = ui[i + 1] - ui[i]  # vi is free now: the steps along the side
-            step = _median(vi, n_in - 1)
+            step = _median(vi, scratch, n_in - 1)
         win = <Py_ssize_t> rint(50.0 / (step if step > 1e-6 else 1e-6))
         if win < 1:
             win = 1
@@ -780,6 +812,7 @@ def line_fit(const double[::1] u, const double[::1] v, double gsd):
     free(ui)
     free(vi)
     free(ri)
+    free(scratch)
     cov = (s2 * infl / det) * np.array([[sxx, -sx], [-sx, sw]])
     return (np.array([a, b]), cov, sqrt(ss / n_in), straight, sqrt(sm2), sqrt(max(sm2 - noise2, 0.0)),
             inl_arr.view(bool), r_arr, sig)
