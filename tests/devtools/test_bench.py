@@ -189,3 +189,12 @@ def test_other_commands_sections_are_kept():
         "<!-- station-benchmark: end -->",
     ]
     assert "old speed" not in kept and "tail" not in kept
+
+
+def test_ratios_come_from_runs_taken_in_turns():
+    from formcheck.devtools.bench import _paired_times
+
+    calls = []
+    (med_a, min_a), (med_b, min_b) = _paired_times(lambda: calls.append("a"), lambda: calls.append("b"), 4)
+    assert calls == ["a", "b"] * 4
+    assert 0.0 <= min_a <= med_a and 0.0 <= min_b <= med_b

@@ -41,6 +41,19 @@ def _median_time(fn, n):
     return statistics.median(ts), min(ts)
 
 
+def _paired_times(ref, fn, n):
+    """``(median, min)`` of ``ref`` and of ``fn``, timed in turns: the two see the same state of a
+    shared machine (its load and the cost of fresh memory drift by tens of percent over a run), so
+    their ratio holds where times taken one after the other do not."""
+    a, b = [], []
+    for _ in range(n):
+        for f, ts in ((ref, a), (fn, b)):
+            t = time.perf_counter()
+            f()
+            ts.append(time.perf_counter() - t)
+    return (statistics.median(a), min(a)), (statistics.median(b), min(b))
+
+
 def speed(kind: str, repeats: int) -> dict:
 
     cv2.setNumThreads(1)
@@ -66,9 +79,10 @@ def speed(kind: str, repeats: int) -> dict:
     # warm up
     cv2.imread(str(img_path))
     inspect(img_path, tmp / "design.json", tmp / "camera.yaml", command="bench")
-    out["imread_s"] = _median_time(lambda: cv2.imread(str(img_path)), repeats)
-    out["inspect_s"] = _median_time(
-        lambda: inspect(img_path, tmp / "design.json", tmp / "camera.yaml", command="bench"), repeats
+    out["imread_s"], out["inspect_s"] = _paired_times(
+        lambda: cv2.imread(str(img_path)),
+        lambda: inspect(img_path, tmp / "design.json", tmp / "camera.yaml", command="bench"),
+        repeats,
     )
     out["inspect_harris_s"] = _median_time(
         lambda: inspect(img_path, tmp / "design.json", tmp / "camera.yaml", detector="harris", command="bench"),
@@ -140,13 +154,16 @@ def pallet_speed(repeats: int) -> dict:
     fio.write_camera(tmp / "camera.yaml", cam)
     fio.write_json(tmp / "pallet.json", pallet.to_dict())
     res = inspect(img_path, tmp / "pallet.json", tmp / "camera.yaml", command="bench")
+    t_imread, t_inspect = _paired_times(
+        lambda: cv2.imread(str(img_path)),
+        lambda: inspect(img_path, tmp / "pallet.json", tmp / "camera.yaml", command="bench"),
+        max(3, repeats // 2),
+    )
     return {
         "image": f"4000x3000 JPEG q90, {len(pallet.elements)} elements with "
         f"{sum(len(e.openings) for e in pallet.elements)} openings (ideal scene)",
-        "imread_s": _median_time(lambda: cv2.imread(str(img_path)), repeats),
-        "inspect_s": _median_time(
-            lambda: inspect(img_path, tmp / "pallet.json", tmp / "camera.yaml", command="bench"), max(3, repeats // 3)
-        ),
+        "imread_s": t_imread,
+        "inspect_s": t_inspect,
         "verdicts": ", ".join(f"{e['id']} {e['verdict']}" for e in res.report["elements"]),
     }
 

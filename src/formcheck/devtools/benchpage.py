@@ -57,7 +57,8 @@ def _speed_md(sp: dict) -> list:
         f"Written by `make bench` (`python -m formcheck.devtools.bench`), formcheck {__version__}, on "
         f"{platform.machine()} with {os.cpu_count()} cores, Python {platform.python_version()}, "
         f"OpenCV {cv2.__version__}, NumPy {np.__version__}, on {time.strftime('%Y-%m-%d')}. "
-        "Times are medians of repeated runs in one warm process; OpenCV limited to one thread.",
+        "Times are medians of repeated runs in one warm process; OpenCV limited to one thread. Each ratio "
+        "to `cv2.imread` comes from runs taken in turns with it (the machine's state drifts over a run).",
         "",
         "## Speed: one 12 MP image",
         "",

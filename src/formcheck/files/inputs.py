@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import threading
 from pathlib import Path
 
 import numpy as np
@@ -94,13 +95,19 @@ def read_image_hashed(
         if hdr.exif_orientation is not None:
             info["exif_orientation"] = hdr.exif_orientation
             info["exif_orientation_ignored"] = hdr.exif_orientation != 1
+    # the hash is taken while the pixels decode: both release the GIL, and a camera's file is megabytes
+    digest = hashlib.sha256()
+    hashing = threading.Thread(target=digest.update, args=(raw,), daemon=True)
+    hashing.start()
     try:
         img = decode(raw, hdr, grayscale)
     except ValueError as exc:
         raise ImageError(f"cannot decode image: {exc}: {p}") from None
+    finally:
+        hashing.join()
     if img.dtype not in (np.uint8, np.uint16):
         raise ImageError(f"image has {img.dtype} samples; formcheck reads 8-bit and 16-bit images: {p}")
-    return img, hashlib.sha256(raw).hexdigest()
+    return img, digest.hexdigest()
 
 
 def read_json(path, what: str, error=InputError, max_bytes: int | None = None):
