@@ -136,3 +136,29 @@ def test_api_rejects_non_8bit_arrays(design, camera, ideal_scene):
         formcheck.inspect(ideal_scene.image.astype(np.float32), design, camera)
     with pytest.raises(ImageError, match="shape"):
         formcheck.inspect(np.zeros((10, 10, 2), np.uint8), design, camera)
+
+
+def test_the_plan_made_while_decoding_changes_nothing(tmp_path, monkeypatch, ideal_scene):
+    """The detector's pixel-free work is made while the image decodes; where that fails, the detector
+    does it itself: the same report either way, and with no plan at all."""
+    import formcheck.pipeline as pl
+
+    p = write_scene(ideal_scene, tmp_path / "s", force=False)
+    made = []
+    planner = pl.get_planner("guided")
+    monkeypatch.setattr(pl, "get_planner", lambda name: lambda *a, **k: made.append(1) or planner(*a, **k))
+    planned = formcheck.inspect(p["image"], p["design"], p["camera"]).to_dict()
+    assert made == [1]
+
+    def broken(*a, **k):
+        raise RuntimeError("no plan")
+
+    monkeypatch.setattr(pl, "get_planner", lambda name: broken)
+    unplanned = formcheck.inspect(p["image"], p["design"], p["camera"]).to_dict()
+    monkeypatch.setattr(pl, "get_planner", lambda name: None)
+    plain = formcheck.inspect(p["image"], p["design"], p["camera"]).to_dict()
+    for r in (unplanned, plain):
+        assert r["verdict"] == planned["verdict"]
+        for side, s in planned["sides"].items():
+            assert r["sides"][side]["offset_mm"] == s["offset_mm"]
+            assert r["sides"][side]["uncertainty"] == s["uncertainty"]

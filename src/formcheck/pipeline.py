@@ -21,7 +21,7 @@ from . import __version__
 from . import files as fio
 from .camera import Camera, physical_problem
 from .design import Design, Pallet, edge_height_mm, pallet_from_dict
-from .detect import Detection, check_detector_params, get_detector
+from .detect import Detection, check_detector_params, get_detector, get_planner
 from .errors import CameraError, ImageError, InputError
 from .geometry import to_3d
 from .imaging.preprocess import to_gray
@@ -86,9 +86,10 @@ def _outside(camera: Camera, element: Design, W: int, H: int) -> str | None:
     return f"element {element.panel_id} lies partly outside the image (corners {names})"
 
 
-def load_inputs(image, design, camera, grayscale: bool = True, pallet_frame=None):
+def load_inputs(image, design, camera, grayscale: bool = True, pallet_frame=None, while_decoding=None):
     """Resolve paths or objects into (gray image, Pallet, Camera, input hashes); a plant's design
-    file is read with ``pallet_frame`` (:func:`formcheck.files.read_pallet`)."""
+    file is read with ``pallet_frame`` (:func:`formcheck.files.read_pallet`). ``while_decoding(pallet,
+    camera)`` is called while the image's pixels decode (work that needs none of them)."""
     # the image first in the report; it is read last, when its size can be checked
     hashes: dict[str, Any] = {"image": None}
     if not isinstance(image, (str, Path, np.ndarray)):
@@ -129,7 +130,11 @@ def load_inputs(image, design, camera, grayscale: bool = True, pallet_frame=None
         info: dict[str, Any] = {}
         # the header's size is checked against the camera file before any pixel is decoded
         img, digest = fio.read_image_hashed(
-            image, grayscale=grayscale, check_size=lambda W, H: check_size(W, H, cam), info=info
+            image,
+            grayscale=grayscale,
+            check_size=lambda W, H: check_size(W, H, cam),
+            info=info,
+            meanwhile=None if while_decoding is None else lambda: while_decoding(des, cam),
         )
         hashes["image"] = {
             "path": str(image),
@@ -141,6 +146,8 @@ def load_inputs(image, design, camera, grayscale: bool = True, pallet_frame=None
         if img.dtype not in (np.uint8, np.uint16):
             raise ImageError(f"an image array must be uint8 or uint16, got {img.dtype}")
         hashes["image"] = {"path": None, "sha256": _array_hash(image)}
+        if while_decoding is not None:
+            while_decoding(des, cam)
     if img.size == 0 or img.ndim not in (2, 3) or (img.ndim == 3 and img.shape[2] not in (1, 3, 4)):
         raise ImageError("image is empty or has an unsupported shape")
     gray = to_gray(img)
@@ -204,7 +211,8 @@ def inspect(
     """
     # what can be checked without reading a file is checked first: nothing runs on a bad option
     detect, detector_params, tolerances, markers = _checked_options(detector, detector_params, tolerances, markers)
-    gray, des, cam, hashes = load_inputs(image, design, camera, pallet_frame=pallet_frame)
+    plans = _Plans(get_planner(detector) if markers is None else None, detector_params)  # markers re-pose
+    gray, des, cam, hashes = load_inputs(image, design, camera, pallet_frame=pallet_frame, while_decoding=plans.make)
     hashes.update(extra_hashes or {})
     tol = tolerances or Tolerances()
     registration = {"pose_source": "camera file"}
@@ -222,9 +230,32 @@ def inspect(
     for el in des.elements:  # each element measured on its own, at its own height
         why = unmeasurable or (_outside(cam, el, W, H) if cam.has_pose else None)
         dets[el.panel_id] = (
-            Detection(detector, {}, reason=why) if why is not None else detect(gray, cam, el, **(detector_params or {}))
+            Detection(detector, {}, reason=why)
+            if why is not None
+            else detect(gray, cam, el, **plans.of(el, cam), **(detector_params or {}))
         )
     return build_pallet_report(des, cam, dets, tol, prov, registration)
+
+
+class _Plans:
+    """The detector's pixel-free work for every element (``plan=``, :func:`formcheck.detect.get_planner`),
+    made while the image decodes. Where it cannot be made (no planner, no pose, an error), the detector
+    does that work itself, and raises there what it raises."""
+
+    def __init__(self, planner, params):
+        self.planner, self.params, self.plans = planner, dict(params or {}), {}
+
+    def make(self, pallet: Pallet, cam: Camera) -> None:
+        if self.planner is None or not cam.has_pose:
+            return
+        try:
+            self.plans = {id(el): self.planner(cam, el, **self.params) for el in pallet.elements}
+        except Exception:  # the detector meets it again, where it is reported
+            self.plans = {}
+
+    def of(self, element: Design, cam: Camera) -> dict:
+        plan = self.plans.get(id(element))
+        return {} if plan is None or plan.camera is not cam else {"plan": plan}
 
 
 def _checked_options(

@@ -177,3 +177,20 @@ def test_a_designed_profile_width_is_used_even_outside_the_search_range(camera, 
         ideal_scene.image, camera, with_w, min_profile_width_mm=100.0, max_profile_width_mm=150.0
     )
     assert np.allclose(det2.contours["outline"].x, det.contours["outline"].x, atol=1e-6)
+
+
+def test_a_plan_made_beforehand_gives_the_same_measurement(design, camera, ideal_scene):
+    """``plan()`` is the pixel-free part of ``detect()`` (made while the image decodes): handed back,
+    the measurement is the same to the bit; a plan made for another camera, design or parameters is
+    refused, never used."""
+    from formcheck.detect.guided import detect, plan
+
+    img = ideal_scene.image
+    ref = detect(img, camera, design)
+    got = detect(img, camera, design, plan=plan(camera, design))
+    np.testing.assert_array_equal(got.contours["outline"].x, ref.contours["outline"].x)
+    np.testing.assert_array_equal(got.contours["outline"].cov_x, ref.contours["outline"].cov_x)
+    other = default_camera(design, image_size=camera.image_size, tilt_deg=(1.0, 0.0))
+    for pl, kw in ((plan(other, design), {}), (plan(camera, design, coarse_search_mm=40.0), {})):
+        with pytest.raises(ValueError, match="plan was made for another"):
+            detect(img, camera, design, plan=pl, **kw)

@@ -18,7 +18,8 @@ Two implementations of one stage, chosen by name (``--detector``), each with its
 
 Each returns a :class:`Detection` (:mod:`formcheck.detect.result`). A new detector is a module
 with ``detect(gray, camera, design, **params) -> Detection`` and a pydantic option set, added to
-:data:`DETECTORS` (``docs/architecture.md``).
+:data:`DETECTORS` (``docs/architecture.md``); it may also offer ``plan(camera, design, **params)``,
+its pixel-free work, which the pipeline makes while the image decodes (:func:`get_planner`).
 """
 
 from __future__ import annotations
@@ -37,6 +38,7 @@ __all__ = [
     "Detection",
     "DETECTORS",
     "get_detector",
+    "get_planner",
     "lines_to_corners",
     "PARAM_RANGES",
     "ParamRange",
@@ -81,3 +83,11 @@ def get_detector(name: str):
     """The ``detect(gray, camera, design, **params) -> Detection`` function of a detector."""
     mod, fn, _ = _entry(name)
     return getattr(importlib.import_module(mod), fn)
+
+
+def get_planner(name: str):
+    """A detector's ``plan(camera, design, **params)``, or None when it has none: the part of its
+    work that needs no pixel, made while the image decodes and handed to its ``detect`` as
+    ``plan=`` (``docs/architecture.md``)."""
+    mod, _, _ = _entry(name)
+    return getattr(importlib.import_module(mod), "plan", None)

@@ -30,6 +30,8 @@ __all__ = [
     "face_geometry",
     "project_along",
     "sample_side",
+    "side_grid",
+    "SideGrid",
 ]
 
 
@@ -152,30 +154,38 @@ def log_light(gray: np.ndarray, transfer: Transfer, px_x, px_y):
     return out
 
 
-def sample_side(
-    gray,
-    transfer: Transfer,
-    camera: Camera,
-    band: Band,
-    T: float,
-    gsd: float,
-    *,
-    search_mm: float,
-    width_max_mm: float,
-    face_visible: bool,
-) -> SideSamples:
-    """Sample a side's bands (z = -T, and z = 0 when the inner face is in view) in log light."""
+@dataclass(frozen=True)
+class SideGrid:
+    """Where a side's coarse bands are sampled (no pixel needed): columns ``u`` (Nu,) and rows ``v``
+    (Nv,) in the band's frame (mm), the step ``dv`` (mm), and the grid's pixel positions ``(x, y)``,
+    each (Nv, Nu), on the top plane and on the table (None when the inner face is hidden)."""
+
+    u: np.ndarray
+    v: np.ndarray
+    dv: float
+    top_px: tuple
+    foot_px: tuple | None
+
+
+def side_grid(
+    camera: Camera, band: Band, T: float, gsd: float, *, search_mm: float, width_max_mm: float, face_visible: bool
+) -> SideGrid:
+    """The grid of a side's bands, on z = -T and on the table when the inner face is in view: a
+    column every 20 mm or so (20 to 64 of them), a row every coarse step across the search, the
+    widest profile and the step windows' pad."""
     dv = coarse_step_mm(gsd)
     margin = min(search_mm, 0.25 * band.length)
     Nu = int(np.clip((band.length - 2 * margin) / 20.0, 20, 64))
     u = np.linspace(margin, band.length - margin, Nu)
     pad = 12.0 + 3 * dv
     v = np.arange(-search_mm - pad, search_mm + width_max_mm + pad + dv / 2, dv)
-    px, py = _band_pixels(camera, band, -T, u, v)
-    top = log_light(gray, transfer, px, py)
+    top = _band_pixels(camera, band, -T, u, v)
+    return SideGrid(u, v, dv, top, _band_pixels(camera, band, 0.0, u, v) if face_visible else None)
+
+
+def sample_side(gray, transfer: Transfer, grid: SideGrid) -> SideSamples:
+    """Sample a side's bands (:func:`side_grid`) in log light."""
+    top = log_light(gray, transfer, *grid.top_px)
     valid = float(np.mean(np.isfinite(top)))
-    foot = None
-    if face_visible:
-        qx, qy = _band_pixels(camera, band, 0.0, u, v)
-        foot = log_light(gray, transfer, qx, qy)
-    return SideSamples(u, v, dv, top, foot, valid)
+    foot = None if grid.foot_px is None else log_light(gray, transfer, *grid.foot_px)
+    return SideSamples(grid.u, grid.v, grid.dv, top, foot, valid)

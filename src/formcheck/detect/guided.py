@@ -45,7 +45,7 @@ from ..design import Contour, Design, edge_height_mm
 from ..geometry import opposite_sides
 from ..imaging.transfer import resolve
 from . import width as _width
-from .bands import contour_bands, face_geometry, sample_side
+from .bands import contour_bands, face_geometry, sample_side, side_grid
 from .coarse import gather
 from .crosssection import choose_all
 from .params import GuidedParams, parse_params
@@ -53,7 +53,7 @@ from .result import ContourMeasurement, Detection, SideStats
 from .side import measure_side
 from .subpixel import FineImage, fine_halfwidth_mm
 
-__all__ = ["detect", "GuidedParams", "MAX_GSD_MM"]
+__all__ = ["detect", "plan", "GuidedPlan", "GuidedParams", "MAX_GSD_MM"]
 
 
 #: Coarsest ground sampling the guided detector measures at, mm per pixel: beyond it a profile's top
@@ -61,7 +61,58 @@ __all__ = ["detect", "GuidedParams", "MAX_GSD_MM"]
 MAX_GSD_MM = 10.0
 
 
-def detect(gray: np.ndarray, camera: Camera, design: Design, **params) -> Detection:
+@dataclass(frozen=True)
+class GuidedPlan:
+    """What measuring ``design`` through ``camera`` needs before any pixel (:func:`plan`): the
+    ground sampling at the profile tops (mm per px), and by contour id the sides' bands, their
+    inner faces (:func:`~formcheck.detect.bands.face_geometry`), the plane of their top edges (mm)
+    and the grids their coarse bands are sampled on (none when the image is too coarse to measure)."""
+
+    camera: Camera
+    design: Design
+    params: GuidedParams
+    gsd: float
+    bands: dict
+    faces: dict
+    z: dict
+    grids: dict
+
+
+def plan(camera: Camera, design: Design, **params) -> GuidedPlan:
+    """The pixel-free part of :func:`detect`, for ``detect(..., plan=...)``: the pipeline makes it
+    while the image decodes. Raises what :func:`detect` raises for the same parameters."""
+    return _plan(camera, design, parse_params(GuidedParams, params, "guided"))
+
+
+def _plan(camera: Camera, design: Design, p: GuidedParams) -> GuidedPlan:
+    centre = design.outline.corners_mm.mean(axis=0)
+    gsd = camera.gsd_mm([centre[0], centre[1], edge_height_mm(design)])
+    z_of = {c.id: edge_height_mm(design, c) for c in design.contours}  # a box-out may be of its own height
+    bands_of = {c.id: contour_bands(c) for c in design.contours}
+    faces = {cid: [face_geometry(camera, b, z_of[cid]) for b in bands] for cid, bands in bands_of.items()}
+    width_design = getattr(design, "profile_width_mm", None)
+    w_max = width_design + 5.0 if width_design else p.max_profile_width_mm
+    grids = {}
+    if gsd <= MAX_GSD_MM:
+        grids = {
+            cid: [
+                side_grid(
+                    camera,
+                    b,
+                    -z_of[cid],
+                    gsd,
+                    search_mm=p.coarse_search_mm,
+                    width_max_mm=w_max,
+                    face_visible=f[0] is not None,
+                )
+                for b, f in zip(bands, faces[cid])
+            ]
+            for cid, bands in bands_of.items()
+        }
+    return GuidedPlan(camera, design, p, gsd, bands_of, faces, z_of, grids)
+
+
+def detect(gray: np.ndarray, camera: Camera, design: Design, plan: GuidedPlan | None = None, **params) -> Detection:
     """Measure every contour of the design with guided edge measurement.
 
     Parameters
@@ -72,6 +123,8 @@ def detect(gray: np.ndarray, camera: Camera, design: Design, **params) -> Detect
     camera : Camera
         Posed camera for this image.
     design : Design
+    plan : GuidedPlan, optional
+        :func:`plan`'s for this camera, design and parameters (made here when not given).
     **params
         Fields of :class:`GuidedParams`.
 
@@ -81,10 +134,13 @@ def detect(gray: np.ndarray, camera: Camera, design: Design, **params) -> Detect
     """
     t_start = time.perf_counter()
     p = parse_params(GuidedParams, params, "guided")
+    if plan is None:
+        plan = _plan(camera, design, p)
+    elif plan.camera is not camera or plan.design is not design or plan.params != p:
+        raise ValueError("detect: the plan was made for another camera, design or parameters")
     tr = resolve(camera.transfer, gray.dtype)
-    z = edge_height_mm(design)
+    gsd = plan.gsd
     centre = design.outline.corners_mm.mean(axis=0)
-    gsd = camera.gsd_mm([centre[0], centre[1], z])
     diag: dict = {"gsd_mm": gsd, "transfer": tr.to_dict()}
     if gsd > MAX_GSD_MM:
         why = (
@@ -92,7 +148,7 @@ def detect(gray: np.ndarray, camera: Camera, design: Design, **params) -> Detect
             f"(at most {MAX_GSD_MM:g}; a profile's edges must be pixels apart)"
         )
         return Detection("guided", {}, reason=why, diagnostics=diag)
-    cs = _coarse_stage(FineImage(gray, tr, camera, {}), design, gsd, p, diag)
+    cs = _coarse_stage(FineImage(gray, tr, camera, {}), plan, p, diag)
     if isinstance(cs, str):
         return Detection("guided", {}, reason=cs, diagnostics=diag)
     t_coarse = time.perf_counter()
@@ -154,16 +210,13 @@ class _Coarse:
     fine_width: tuple | None
 
 
-def _coarse_stage(img: FineImage, design: Design, gsd: float, p: GuidedParams, diag: dict) -> _Coarse | str:
+def _coarse_stage(img: FineImage, plan: GuidedPlan, p: GuidedParams, diag: dict) -> _Coarse | str:
     """Sample every side's bands, find their lines, identify each side's cross-section with the
     profile width (the design's, else learned, then measured finely): a :class:`_Coarse`, or why the
     panel is not found."""
-    camera = img.camera
+    design, gsd = plan.design, plan.gsd
     width_design = getattr(design, "profile_width_mm", None)
-    z_of = {c.id: edge_height_mm(design, c) for c in design.contours}  # a box-out may be of its own height
-    bands_of = {c.id: contour_bands(c) for c in design.contours}
-    faces = {cid: [face_geometry(camera, b, z_of[cid]) for b in bands] for cid, bands in bands_of.items()}
-    w_max = width_design + 5.0 if width_design else p.max_profile_width_mm
+    z_of, bands_of, faces = plan.z, plan.bands, plan.faces
     # widths tried: the design's (within a few mm), else the parameters' range
     w_range = (
         (max(5.0, width_design - 5.0), width_design + 5.0)
@@ -175,7 +228,7 @@ def _coarse_stage(img: FineImage, design: Design, gsd: float, p: GuidedParams, d
     )
 
     def evidence_of(cid, near=None):
-        return _evidence(img, bands_of[cid], faces[cid], z_of[cid], gsd, w_max, p, kw, near)
+        return _evidence(img, plan.grids[cid], faces[cid], gsd, p, kw, near)
 
     evidence = {"outline": evidence_of("outline")}  # the box-outs once the width is known (below)
     width, width_src, tol = (float(width_design), "design", 2.0) if width_design else (None, None, 3.0)
@@ -218,23 +271,13 @@ def _coarse_stage(img: FineImage, design: Design, gsd: float, p: GuidedParams, d
     return _Coarse(img, bands_of, faces, z_of, sections, fine_width)
 
 
-def _evidence(img: FineImage, bands: list, faces: list, z: float, gsd: float, w_max: float, p, kw: dict, near):
+def _evidence(img: FineImage, grids: list, faces: list, gsd: float, p, kw: dict, near):
     """The coarse evidence of a contour's sides (:func:`formcheck.detect.coarse.gather` on their bands,
-    sampled on their top plane ``z`` and the table); ``near``: the width (mm) and tolerance they are
-    chosen with, when known (only the widths that count as it are scored)."""
+    sampled on their grids, :class:`~formcheck.detect.bands.SideGrid`); ``near``: the width (mm) and
+    tolerance they are chosen with, when known (only the widths that count as it are scored)."""
     return [
         gather(
-            sample_side(
-                img.gray,
-                img.tr,
-                img.camera,
-                b,
-                -z,
-                gsd,
-                search_mm=p.coarse_search_mm,
-                width_max_mm=w_max,
-                face_visible=f[0] is not None,
-            ),
+            sample_side(img.gray, img.tr, g),
             max_angle_deg=p.max_angle_deg,
             min_support=0.8 * p.min_fraction_seen,
             parallax_mm=f[0],
@@ -242,7 +285,7 @@ def _evidence(img: FineImage, bands: list, faces: list, z: float, gsd: float, w_
             near=near,
             **kw,
         )
-        for b, f in zip(bands, faces)
+        for g, f in zip(grids, faces)
     ]
 
 

@@ -45,7 +45,8 @@ def _paired_times(ref, fn, n):
     """``(median, min)`` of ``ref`` and of ``fn``, timed in turns: the two see the same state of a
     shared machine (its load and the cost of fresh memory drift by tens of percent over a run), so
     their ratio holds where times taken one after the other do not."""
-    a, b = [], []
+    a: list[float] = []
+    b: list[float] = []
     for _ in range(n):
         for f, ts in ((ref, a), (fn, b)):
             t = time.perf_counter()

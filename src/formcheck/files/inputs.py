@@ -61,7 +61,7 @@ def _read_limited(p: Path, limit: int, what: str, error) -> bytes:
 
 
 def read_image_hashed(
-    path, grayscale: bool = True, check_size=None, info: dict | None = None
+    path, grayscale: bool = True, check_size=None, info: dict | None = None, meanwhile=None
 ) -> tuple[np.ndarray, str]:
     """Read an image file once: the decoded image and the SHA-256 of the file's bytes.
 
@@ -70,6 +70,10 @@ def read_image_hashed(
     decoded: against the limits (``docs/formats.md``) and with ``check_size(width, height)``,
     which raises when the image does not fit (the camera file). ``info`` receives the header's
     facts: ``format``, and ``exif_orientation`` when the file has the tag.
+
+    The pixels decode in a worker thread (the decoders release the GIL) while this one hashes the
+    bytes and then calls ``meanwhile()``, when given (work that needs no pixel; what it raises is
+    raised once the decoding has ended).
     """
 
     p = _need_file(path, "image", ImageError)
@@ -95,18 +99,37 @@ def read_image_hashed(
         if hdr.exif_orientation is not None:
             info["exif_orientation"] = hdr.exif_orientation
             info["exif_orientation_ignored"] = hdr.exif_orientation != 1
-    # the hash is taken while the pixels decode: both release the GIL, and a camera's file is megabytes
-    digest = hashlib.sha256()
-    hashing = threading.Thread(target=digest.update, args=(raw,), daemon=True)
-    hashing.start()
+    got: dict = {}
+
+    def decoding():
+        try:
+            got["img"] = decode(raw, hdr, grayscale)
+        except ValueError as exc:  # damage the decoder reports
+            got["error"] = exc
+        except BaseException as exc:  # anything else, raised in the caller's thread
+            got["raise"] = exc
+
+    worker = threading.Thread(target=decoding, daemon=True)
+    worker.start()
+    late = None
     try:
-        img = decode(raw, hdr, grayscale)
-    except ValueError as exc:
-        raise ImageError(f"cannot decode image: {exc}: {p}") from None
+        digest = hashlib.sha256(raw)
+        if meanwhile is not None:
+            try:
+                meanwhile()
+            except Exception as exc:  # after the image's own errors, which are told first
+                late = exc
     finally:
-        hashing.join()
+        worker.join()
+    if "raise" in got:
+        raise got["raise"]
+    if "img" not in got:
+        raise ImageError(f"cannot decode image: {got.get('error', 'the decoder stopped')}: {p}")
+    img = got["img"]
     if img.dtype not in (np.uint8, np.uint16):
         raise ImageError(f"image has {img.dtype} samples; formcheck reads 8-bit and 16-bit images: {p}")
+    if late is not None:
+        raise late
     return img, digest.hexdigest()
 
 
