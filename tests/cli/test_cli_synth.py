@@ -119,6 +119,18 @@ def test_pallets_that_cannot_be_drawn_are_refused(tmp_path):
     assert not (tmp_path / "o" / "scene.png").exists()
 
 
+def test_a_panel_its_deviations_make_undrawable_is_refused(tmp_path):
+    """The left side moved 100 mm in puts the designed opening on its profile (found by the fuzzer:
+    it was an internal error)."""
+    r = run(tmp_path / "o", *SMALL, "--offsets=0,0,0,-100", "--opening", "100,100,200,200")
+    assert r.exit_code == 2
+    assert r.output == (
+        "formcheck: error: the panel as built with these deviations cannot be drawn: element synthetic: "
+        "opening O1 does not lie inside the outline (1 mm clear of it)\n"
+    )
+    assert not (tmp_path / "o").exists()
+
+
 def test_refuses_to_overwrite_before_rendering(tmp_path):
     out = tmp_path / "s"
     out.mkdir()

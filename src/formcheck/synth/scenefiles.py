@@ -87,7 +87,10 @@ def build_scene(
     opts = SceneOptions(
         kind=kind, seed=seed, noise=noise, blur_px=blur, profile_width_mm=profile_width, realistic=realistic or {}
     )
-    return generate(design, cam, dev, options=opts, markers=markers)
+    try:
+        return generate(design, cam, dev, options=opts, markers=markers)
+    except ValueError as exc:  # a layout the deviations make undrawable: an opening outside the outline built
+        raise InputError(f"the panel as built with these deviations cannot be drawn: {exc}") from None
 
 
 def build_pallet_scene(
