@@ -53,7 +53,6 @@ def test_cluttered_scene_is_measured_accurately(seed):
         assert rep["sides"][n]["fraction_seen"] > 0.8
 
 
-@pytest.mark.xfail(reason=HARDER, strict=False)
 def test_partly_hidden_side_is_measured_and_says_how_much_was_seen():
     sc, cam = _scene(
         21, {"occluders": [{"side": "right", "fraction": 0.35, "position": "middle"}]}, offsets_mm=(0, 1, 0, 0)
@@ -88,7 +87,6 @@ def test_mostly_hidden_side_is_inconclusive_or_measured_on_what_is_seen():
         assert abs(bottom["offset_mm"] - sc.truth["sides"]["bottom"]["offset_mm"]) <= bottom["uncertainty"]["offset_mm"]
 
 
-@pytest.mark.xfail(reason=HARDER, strict=False)
 def test_missing_profile_is_inconclusive():
     sc, cam = _scene(24, {"missing_profile": "left"})
     r = formcheck.inspect(sc.image, D, cam)

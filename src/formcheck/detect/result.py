@@ -50,7 +50,7 @@ def lines_to_corners(x, ref_start, ref_dir, ref_normal) -> np.ndarray:
     x = np.asarray(x, float).reshape(-1, 2)
     p = ref_start + x[:, :1] * ref_normal
     d = ref_dir + x[:, 1:] * ref_normal
-    prev = np.roll(np.arange(len(x)), 1)
+    prev = (np.arange(len(x)) - 1) % len(x)  # the previous side of each
     return line_intersection(p[prev], d[prev], p, d)
 
 

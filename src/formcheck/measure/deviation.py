@@ -201,7 +201,7 @@ def contour_deviation(measured, design, extents: dict, outline_measured=None, ou
     """
     m = np.asarray(measured, float)
     d = np.asarray(design, float)
-    nxt = np.roll(np.arange(len(m)), -1)
+    nxt = (np.arange(len(m)) + 1) % len(m)  # the next corner of each
     _, dd, n = contour_sides(d)
     dm = m[nxt] - m
     offsets = ((0.5 * (m + m[nxt]) - 0.5 * (d + d[nxt])) * n).sum(axis=1)
