@@ -192,9 +192,9 @@ def test_other_commands_sections_are_kept():
 
 
 def test_ratios_come_from_runs_taken_in_turns():
-    from formcheck.devtools.bench import _paired_times
+    from formcheck.devtools.bench import _in_turns
 
     calls = []
-    (med_a, min_a), (med_b, min_b) = _paired_times(lambda: calls.append("a"), lambda: calls.append("b"), 4)
-    assert calls == ["a", "b"] * 4
-    assert 0.0 <= min_a <= med_a and 0.0 <= min_b <= med_b
+    got = _in_turns({k: (lambda k=k: calls.append(k)) for k in "abc"}, 4)
+    assert calls == ["a", "b", "c"] * 4
+    assert set(got) == set("abc") and all(0.0 <= lo <= med for med, lo in got.values())

@@ -21,6 +21,7 @@ import cv2
 from .. import files as fio
 from ..design import Pallet, pallet_from_dict, rectangle_design
 from ..detect import get_detector
+from ..detect.guided import plan as guided_plan
 from ..measure import Tolerances
 from ..overlay import draw_overlay
 from ..pipeline import inspect
@@ -41,18 +42,17 @@ def _median_time(fn, n):
     return statistics.median(ts), min(ts)
 
 
-def _paired_times(ref, fn, n):
-    """``(median, min)`` of ``ref`` and of ``fn``, timed in turns: the two see the same state of a
-    shared machine (its load and the cost of fresh memory drift by tens of percent over a run), so
-    their ratio holds where times taken one after the other do not."""
-    a: list[float] = []
-    b: list[float] = []
+def _in_turns(fns: dict, n: int) -> dict:
+    """``(median, min)`` of each function, timed in turns, round after round: all see the same state
+    of a shared machine (its load and the cost of fresh memory drift by tens of percent over a run),
+    so their ratios and sums hold where times taken one block after the other do not."""
+    ts: dict = {k: [] for k in fns}
     for _ in range(n):
-        for f, ts in ((ref, a), (fn, b)):
+        for k, f in fns.items():
             t = time.perf_counter()
             f()
-            ts.append(time.perf_counter() - t)
-    return (statistics.median(a), min(a)), (statistics.median(b), min(b))
+            ts[k].append(time.perf_counter() - t)
+    return {k: (statistics.median(v), min(v)) for k, v in ts.items()}
 
 
 def speed(kind: str, repeats: int) -> dict:
@@ -80,29 +80,31 @@ def speed(kind: str, repeats: int) -> dict:
     # warm up
     cv2.imread(str(img_path))
     inspect(img_path, tmp / "design.json", tmp / "camera.yaml", command="bench")
-    out["imread_s"], out["inspect_s"] = _paired_times(
-        lambda: cv2.imread(str(img_path)),
-        lambda: inspect(img_path, tmp / "design.json", tmp / "camera.yaml", command="bench"),
+    gray = fio.read_image(img_path)
+    det_fn = get_detector("guided")
+    det = det_fn(gray, cam, d)
+    sub = det.diagnostics.get("timings_s", {})
+    stages = {
+        "read + decode (grey) + hash": lambda: fio.read_image_hashed(img_path),
+        "read design + camera": lambda: (fio.read_design(tmp / "design.json"), fio.read_camera(tmp / "camera.yaml")),
+        "detect (guided), its plan included": lambda: det_fn(gray, cam, d),
+        "of which the plan (no pixel; made while the image decodes)": lambda: guided_plan(cam, d),
+        "deviations + uncertainty + verdict": lambda: build_report(d, cam, det, Tolerances()),
+    }
+    got = _in_turns(
+        {
+            "imread": lambda: cv2.imread(str(img_path)),
+            "inspect": lambda: inspect(img_path, tmp / "design.json", tmp / "camera.yaml", command="bench"),
+            **stages,
+        },
         repeats,
     )
+    out["imread_s"], out["inspect_s"] = got["imread"], got["inspect"]
+    st = {k: got[k] for k in stages}
     out["inspect_harris_s"] = _median_time(
         lambda: inspect(img_path, tmp / "design.json", tmp / "camera.yaml", detector="harris", command="bench"),
         max(3, repeats // 3),
     )
-    # stages
-    st = {}
-    st["read + decode (grey) + hash"] = _median_time(lambda: fio.read_image_hashed(img_path), repeats)
-    gray = fio.read_image(img_path)
-    st["read design + camera"] = _median_time(
-        lambda: (fio.read_design(tmp / "design.json"), fio.read_camera(tmp / "camera.yaml")), repeats
-    )
-    det_fn = get_detector("guided")
-    det = det_fn(gray, cam, d)
-    st["detect (guided)"] = _median_time(lambda: det_fn(gray, cam, d), repeats)
-    sub = det.diagnostics.get("timings_s", {})
-
-    st["deviations + uncertainty + verdict"] = _median_time(lambda: build_report(d, cam, det, Tolerances()), repeats)
-
     res = build_report(d, cam, det, Tolerances())
     colour = cv2.imread(str(img_path))
     if colour is None:
@@ -155,11 +157,14 @@ def pallet_speed(repeats: int) -> dict:
     fio.write_camera(tmp / "camera.yaml", cam)
     fio.write_json(tmp / "pallet.json", pallet.to_dict())
     res = inspect(img_path, tmp / "pallet.json", tmp / "camera.yaml", command="bench")
-    t_imread, t_inspect = _paired_times(
-        lambda: cv2.imread(str(img_path)),
-        lambda: inspect(img_path, tmp / "pallet.json", tmp / "camera.yaml", command="bench"),
+    got = _in_turns(
+        {
+            "imread": lambda: cv2.imread(str(img_path)),
+            "inspect": lambda: inspect(img_path, tmp / "pallet.json", tmp / "camera.yaml", command="bench"),
+        },
         max(3, repeats // 2),
     )
+    t_imread, t_inspect = got["imread"], got["inspect"]
     return {
         "image": f"4000x3000 JPEG q90, {len(pallet.elements)} elements with "
         f"{sum(len(e.openings) for e in pallet.elements)} openings (ideal scene)",

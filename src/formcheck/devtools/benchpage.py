@@ -72,7 +72,8 @@ def _speed_md(sp: dict) -> list:
         "",
         f"Ratio inspect / imread: **{sp['inspect_s'][0] / sp['imread_s'][0]:.2f}** (requirement: at most 1.5).",
         "",
-        "Stages of the guided inspection:",
+        "Stages of the guided inspection, timed in turns with the two above (inside `inspect` the detector's "
+        "plan is made while the image decodes, in another thread, so these overlap there):",
         "",
         "| stage | time |",
         "|---|---|",
