@@ -32,9 +32,9 @@ def factory():
 
 def test_photoreal_no_wrong_edge_and_no_false_pass(factory):
     s = factory["summary"]
-    # today 20 of 24: the rest are inconclusive with the reason (a top side the edges alone put on the
-    # fixed steel edge beside it, a corner hidden by a magnet)
-    assert s["measured"] >= 22, s
+    # today 23 of 24: 007 is inconclusive with the reason (its top side and its right side each with
+    # two explanations that neither the edges nor the faces tell apart)
+    assert s["measured"] >= 23, s
     assert s["wrong_edges"] == 0, s  # an error of centimetres is another edge
     assert s["sides_wrong_edge"] == 0 and s["sides_measured"] >= 85, s  # also in the cases not fully measured
     assert s["false_passes"] == 0, s

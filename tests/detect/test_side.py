@@ -167,6 +167,41 @@ def test_an_ambiguous_side_is_measured_only_where_one_explanation_is_a_profile_a
         assert f"{75.0 - 2 * measured_on:+.0f} mm away" in r.diag["decided_by"]
 
 
+def _carried(**edges):
+    """A measured explanation carried by the given edges at the side's middle (top-plane v, mm; an
+    outer edge as the diagnostics give it, less the width)."""
+    names = {"top": "inner top edge", "outer": "outer top edge"}
+    fits = {r: {"rms_mm": 0.2, "n": 500, "v_mid_mm": v} for r, v in edges.items()}
+    return _res(fits=fits, edges_used=[names[r] for r in edges])
+
+
+@pytest.mark.parametrize(
+    "near_outer_mm, face, measured_on",
+    [
+        (0.0, (-40.0, 30.0), 0.0),  # the far one's face would be seen from +35 to +75 mm: the near one's outer
+        # top edge (60 mm less the width, at +60) stands inside it, so that face is not there
+        (-24.0, (-40.0, 30.0), None),  # at +36, within a fine window of the face's far end: says nothing
+        (0.0, (None, None), None),  # the inner faces hidden: no face to hide anything
+    ],
+)
+def test_an_explanation_whose_inner_face_would_hide_the_others_edge_is_refused(
+    monkeypatch, near_outer_mm, face, measured_on
+):
+    """The pallet's fixed steel edge, lower than the profiles, seen on the profile tops' plane a
+    parallax beyond them: its top edges pass for a profile's, but the inner face such a profile
+    would show lies where the true profile's outer top edge is measured cleanly."""
+    got = {0.0: _carried(outer=near_outer_mm), 75.0: _carried(top=75.0)}
+    monkeypatch.setattr(side, "_measure_section", lambda img, band, sec, *a: got[sec.line.v0])
+    band = Band(np.zeros(2), np.array([1.0, 0.0]), np.array([0.0, -1.0]), 3000.0)
+    r = side.measure_side(None, band, _ambiguous(), face, -200.0, 1.0, 1.0, (60.0, 0.2, 4), GuidedParams())
+    if measured_on is None:
+        assert r.reason is not None and r.reason.startswith("ambiguous"), r.reason
+    else:
+        assert r.reason is None and r.diag is not None
+        assert "+75 mm away, is refused: its inner face" in r.diag["decided_by"]
+        assert "would hide the other's outer top edge measured at +60.0 mm" in r.diag["decided_by"]
+
+
 @pytest.mark.parametrize(
     "forced, far, measured_on",
     [("auto", NOT_WIDTH, 0.0), ("rising", NOT_WIDTH, 0.0), ("falling", NOT_WIDTH, None), ("falling", ONE_FACE, 75.0)],

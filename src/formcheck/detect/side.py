@@ -18,7 +18,7 @@ from .coarse import edge_weight
 from .combine import Fit, combine, edge_on_pull_px, fit_stats, local_effects, lone_check, profile_height, width_gap
 from .crosssection import ROLE_NAMES, Section
 from .params import GuidedParams
-from .subpixel import FineImage, fine_two_pass, fit_problem
+from .subpixel import FineImage, fine_halfwidth_mm, fine_two_pass, fit_problem
 
 __all__ = ["SideResult", "measure_side"]
 
@@ -125,12 +125,55 @@ def _by_fine_fits(
     mine = measured(replace(sec, ambiguous=None, runner_up=0.0), dict(d))
     other = measured(replace(alt, runner_up=0.0), {})
     apart = alt.line.v0 - sec.line.v0
+    h = fine_halfwidth_mm(gsd, p)
     for a, b, dv in ((mine, other, apart), (other, mine, -apart)):
         no = _not_one_profile(b)
-        if _one_profile(a) and no is not None:
-            note = f"two explanations at first; the other one, {dv:+.0f} mm away, is refused: {no}"
+        hidden = _face_hides(b, a, face, width, h)
+        if (_one_profile(a) and no is not None) or (a.reason is None and hidden is not None):
+            note = f"two explanations at first; the other one, {dv:+.0f} mm away, is refused: {no or hidden}"
             return replace(a, notes=a.notes + (note,), diag={**(a.diag or {}), "decided_by": note})
     return SideResult(why, diag=d)
+
+
+def _top_plane_edges(res: SideResult, width) -> dict:
+    """Where the edges that carried a measured explanation lie on the top plane at the side's middle
+    (mm, the band's v): its inner top edge, and its outer top edge as fitted (not less the width)."""
+    dg = res.diag or {}
+    fits, used = dg.get("fits", {}), dg.get("edges_used") or []
+    out = {}
+    for r in ("top", "outer"):
+        if ROLE_NAMES[r] in used and r in fits:
+            out[r] = fits[r]["v_mid_mm"] + (width[0] if r == "outer" and width is not None else 0.0)
+    return out
+
+
+def _face_hides(res: SideResult, rival: SideResult, face, width, h: float) -> str | None:
+    """Why an explanation cannot be the profile's because its inner face would hide an edge the
+    other one was measured on, or None.
+
+    Where the inner face is in view, its image on the top plane lies between the foot's image (the
+    parallax before the inner top edge) and that edge: every pixel there shows the face (a magnet
+    against it hides a stretch, no more). A clean straight edge along the side measured well inside
+    that image (a fine window clear of both ends) cannot be there if the face is: the explanation
+    is another structure taken for a profile (the pallet's fixed steel edge, lower than the
+    profile, whose top edge, seen on the profile tops' plane, falls a parallax beyond them)."""
+    if face[0] is None or res.reason is not None or rival.reason is not None:
+        return None
+    mine, theirs = _top_plane_edges(res, width), _top_plane_edges(rival, width)
+    if "top" in mine:
+        v_top = mine["top"]
+    elif "outer" in mine and width is not None:
+        v_top = mine["outer"] - width[0]
+    else:
+        return None
+    lo, hi = v_top - abs(face[0]) + h, v_top - h
+    for r, v in theirs.items():
+        if lo < v < hi:
+            return (
+                f"its inner face, which would be seen from {v_top - abs(face[0]):+.1f} to {v_top:+.1f} mm, would hide "
+                f"the other's {ROLE_NAMES[r]} measured at {v:+.1f} mm"
+            )
+    return None
 
 
 def _one_profile(res: SideResult) -> bool:
