@@ -167,12 +167,12 @@ def test_an_ambiguous_side_is_measured_only_where_one_explanation_is_a_profile_a
         assert f"{75.0 - 2 * measured_on:+.0f} mm away" in r.diag["decided_by"]
 
 
-def _carried(**edges):
+def _carried(gap=None, **edges):
     """A measured explanation carried by the given edges at the side's middle (top-plane v, mm; an
-    outer edge as the diagnostics give it, less the width)."""
+    outer edge as the diagnostics give it, less the width), its two top edges ``gap`` off the width."""
     names = {"top": "inner top edge", "outer": "outer top edge"}
     fits = {r: {"rms_mm": 0.2, "n": 500, "v_mid_mm": v} for r, v in edges.items()}
-    return _res(fits=fits, edges_used=[names[r] for r in edges])
+    return _res(fits=fits, edges_used=[names[r] for r in edges], **({} if gap is None else {"width_gap": gap}))
 
 
 @pytest.mark.parametrize(
@@ -182,6 +182,7 @@ def _carried(**edges):
         # top edge (60 mm less the width, at +60) stands inside it, so that face is not there
         (-24.0, (-40.0, 30.0), None),  # at +36, within a fine window of the face's far end: says nothing
         (0.0, (None, None), None),  # the inner faces hidden: no face to hide anything
+        ("worn", (-40.0, 30.0), None),  # its own top edges stand 2.5 mm off the width: it refutes itself
     ],
 )
 def test_an_explanation_whose_inner_face_would_hide_the_others_edge_is_refused(
@@ -190,7 +191,8 @@ def test_an_explanation_whose_inner_face_would_hide_the_others_edge_is_refused(
     """The pallet's fixed steel edge, lower than the profiles, seen on the profile tops' plane a
     parallax beyond them: its top edges pass for a profile's, but the inner face such a profile
     would show lies where the true profile's outer top edge is measured cleanly."""
-    got = {0.0: _carried(outer=near_outer_mm), 75.0: _carried(top=75.0)}
+    near = _carried((2.5, 1.0), top=1.0, outer=0.0) if near_outer_mm == "worn" else _carried(outer=near_outer_mm)
+    got = {0.0: near, 75.0: _carried(top=75.0)}
     monkeypatch.setattr(side, "_measure_section", lambda img, band, sec, *a: got[sec.line.v0])
     band = Band(np.zeros(2), np.array([1.0, 0.0]), np.array([0.0, -1.0]), 3000.0)
     r = side.measure_side(None, band, _ambiguous(), face, -200.0, 1.0, 1.0, (60.0, 0.2, 4), GuidedParams())

@@ -112,7 +112,8 @@ def _by_fine_fits(
     tell: the top edge and the foot of one profile make a face of the design's height, and its two
     top edges stand the profile's width apart. The side is measured on one explanation when its
     edges make one profile (:func:`_one_profile`) and the other's clearly do not
-    (:func:`_not_one_profile`); else it stays ambiguous."""
+    (:func:`_not_one_profile`), or when it is measured cleanly, its own edges do not refute it and
+    the other's inner face would hide one of them (:func:`_face_hides`); else it stays ambiguous."""
     if alt.line is None or sec.line is None:  # a bug: choose() gives an alternative only to a line
         raise RuntimeError("_by_fine_fits: an explanation without its line")
 
@@ -127,10 +128,11 @@ def _by_fine_fits(
     apart = alt.line.v0 - sec.line.v0
     h = fine_halfwidth_mm(gsd, p)
     for a, b, dv in ((mine, other, apart), (other, mine, -apart)):
-        no = _not_one_profile(b)
-        hidden = _face_hides(b, a, face, width, h)
-        if (_one_profile(a) and no is not None) or (a.reason is None and hidden is not None):
-            note = f"two explanations at first; the other one, {dv:+.0f} mm away, is refused: {no or hidden}"
+        no = _not_one_profile(b) if _one_profile(a) else None
+        if no is None and a.reason is None and _not_one_profile(a) is None:  # clean, and not refuted by itself
+            no = _face_hides(b, a, face, width, h)
+        if no is not None:
+            note = f"two explanations at first; the other one, {dv:+.0f} mm away, is refused: {no}"
             return replace(a, notes=a.notes + (note,), diag={**(a.diag or {}), "decided_by": note})
     return SideResult(why, diag=d)
 
