@@ -146,10 +146,10 @@ def load_inputs(image, design, camera, grayscale: bool = True, pallet_frame=None
         if img.dtype not in (np.uint8, np.uint16):
             raise ImageError(f"an image array must be uint8 or uint16, got {img.dtype}")
         hashes["image"] = {"path": None, "sha256": _array_hash(image)}
-        if while_decoding is not None:
-            while_decoding(des, cam)
     if img.size == 0 or img.ndim not in (2, 3) or (img.ndim == 3 and img.shape[2] not in (1, 3, 4)):
         raise ImageError("image is empty or has an unsupported shape")
+    if while_decoding is not None and not isinstance(image, (str, Path)):  # an array: nothing to wait for
+        while_decoding(des, cam)
     gray = to_gray(img)
     return gray, des, cam, hashes
 

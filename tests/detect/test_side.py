@@ -183,6 +183,8 @@ def _carried(gap=None, **edges):
         (-24.0, (-40.0, 30.0), None),  # at +36, within a fine window of the face's far end: says nothing
         (0.0, (None, None), None),  # the inner faces hidden: no face to hide anything
         ("worn", (-40.0, 30.0), None),  # its own top edges stand 2.5 mm off the width: it refutes itself
+        ("far face", (-40.0, 30.0), None),  # the far one's foot found, a face of the design's height: that
+        # face is there, and the near one's "edge" is something on it
     ],
 )
 def test_an_explanation_whose_inner_face_would_hide_the_others_edge_is_refused(
@@ -191,8 +193,13 @@ def test_an_explanation_whose_inner_face_would_hide_the_others_edge_is_refused(
     """The pallet's fixed steel edge, lower than the profiles, seen on the profile tops' plane a
     parallax beyond them: its top edges pass for a profile's, but the inner face such a profile
     would show lies where the true profile's outer top edge is measured cleanly."""
-    near = _carried((2.5, 1.0), top=1.0, outer=0.0) if near_outer_mm == "worn" else _carried(outer=near_outer_mm)
-    got = {0.0: near, 75.0: _carried(top=75.0)}
+    near = _carried((2.5, 1.0), top=1.0, outer=0.0) if near_outer_mm == "worn" else _carried(outer=0.0)
+    if isinstance(near_outer_mm, float):
+        near = _carried(outer=near_outer_mm)
+    far = _carried(top=75.0)
+    if near_outer_mm == "far face":
+        far = replace(far, diag={**far.diag, "height": {"height_mm": 200.3}})
+    got = {0.0: near, 75.0: far}
     monkeypatch.setattr(side, "_measure_section", lambda img, band, sec, *a: got[sec.line.v0])
     band = Band(np.zeros(2), np.array([1.0, 0.0]), np.array([0.0, -1.0]), 3000.0)
     r = side.measure_side(None, band, _ambiguous(), face, -200.0, 1.0, 1.0, (60.0, 0.2, 4), GuidedParams())

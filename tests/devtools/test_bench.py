@@ -196,5 +196,5 @@ def test_ratios_come_from_runs_taken_in_turns():
 
     calls = []
     got = _in_turns({k: (lambda k=k: calls.append(k)) for k in "abc"}, 4)
-    assert calls == ["a", "b", "c"] * 4
+    assert calls == [*"abc", *"bca", *"cab", *"abc"]  # each round starts one later
     assert set(got) == set("abc") and all(0.0 <= lo <= med for med, lo in got.values())

@@ -93,7 +93,7 @@ def _plan(camera: Camera, design: Design, p: GuidedParams) -> GuidedPlan:
     width_design = getattr(design, "profile_width_mm", None)
     w_max = width_design + 5.0 if width_design else p.max_profile_width_mm
     grids = {}
-    if gsd <= MAX_GSD_MM:
+    if not gsd > MAX_GSD_MM:  # as detect() tests it (NaN too)
         grids = {
             cid: [
                 side_grid(

@@ -112,8 +112,9 @@ def _by_fine_fits(
     tell: the top edge and the foot of one profile make a face of the design's height, and its two
     top edges stand the profile's width apart. The side is measured on one explanation when its
     edges make one profile (:func:`_one_profile`) and the other's clearly do not
-    (:func:`_not_one_profile`), or when it is measured cleanly, its own edges do not refute it and
-    the other's inner face would hide one of them (:func:`_face_hides`); else it stays ambiguous."""
+    (:func:`_not_one_profile`), or when it is measured cleanly, its own edges do not refute it, the
+    other's do not make one profile, and the other's inner face would hide one of them
+    (:func:`_face_hides`); else it stays ambiguous."""
     if alt.line is None or sec.line is None:  # a bug: choose() gives an alternative only to a line
         raise RuntimeError("_by_fine_fits: an explanation without its line")
 
@@ -129,8 +130,8 @@ def _by_fine_fits(
     h = fine_halfwidth_mm(gsd, p)
     for a, b, dv in ((mine, other, apart), (other, mine, -apart)):
         no = _not_one_profile(b) if _one_profile(a) else None
-        if no is None and a.reason is None and _not_one_profile(a) is None:  # clean, and not refuted by itself
-            no = _face_hides(b, a, face, width, h)
+        if no is None and a.reason is None and _not_one_profile(a) is None and not _one_profile(b):
+            no = _face_hides(b, a, face, width, h)  # a clean one, not refuted by itself, against no profile
         if no is not None:
             note = f"two explanations at first; the other one, {dv:+.0f} mm away, is refused: {no}"
             return replace(a, notes=a.notes + (note,), diag={**(a.diag or {}), "decided_by": note})

@@ -45,12 +45,14 @@ def _median_time(fn, n):
 def _in_turns(fns: dict, n: int) -> dict:
     """``(median, min)`` of each function, timed in turns, round after round: all see the same state
     of a shared machine (its load and the cost of fresh memory drift by tens of percent over a run),
-    so their ratios and sums hold where times taken one block after the other do not."""
+    so their ratios and sums hold where times taken one block after the other do not. Each round
+    starts one function later, so that none always follows the same other."""
     ts: dict = {k: [] for k in fns}
-    for _ in range(n):
-        for k, f in fns.items():
+    keys = list(fns)
+    for r in range(n):
+        for k in keys[r % len(keys) :] + keys[: r % len(keys)]:
             t = time.perf_counter()
-            f()
+            fns[k]()
             ts[k].append(time.perf_counter() - t)
     return {k: (statistics.median(v), min(v)) for k, v in ts.items()}
 

@@ -110,7 +110,10 @@ def read_image_hashed(
             got["raise"] = exc
 
     worker = threading.Thread(target=decoding, daemon=True)
-    worker.start()
+    try:
+        worker.start()
+    except RuntimeError:  # no thread to be had: decode here, first
+        decoding()
     late = None
     try:
         digest = hashlib.sha256(raw)
@@ -120,7 +123,8 @@ def read_image_hashed(
             except Exception as exc:  # after the image's own errors, which are told first
                 late = exc
     finally:
-        worker.join()
+        if worker.ident is not None:
+            worker.join()
     if "raise" in got:
         raise got["raise"]
     if "img" not in got:
