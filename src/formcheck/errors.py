@@ -18,6 +18,7 @@ __all__ = [
     "CalibrationError",
     "OutputExistsError",
     "StationError",
+    "SceneError",
 ]
 
 
@@ -68,3 +69,9 @@ class OutputExistsError(InputError):
 class StationError(InputError):
     """The station (:mod:`formcheck.station`) refuses a request or an option: a bad database URL, an
     upload that is too large or not an image, a wrong token, a path outside the data folder, ..."""
+
+
+class SceneError(InputError, ValueError):
+    """A synthetic scene cannot be made as asked (:mod:`formcheck.synth`): deviations that do not fit
+    the design, or a layout the renderer cannot draw (an opening outside its outline as built,
+    elements whose profiles overlap). Also a ValueError, as these were before it existed."""

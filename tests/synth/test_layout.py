@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from formcheck.design import Circle, Contour, Design, Pallet
+from formcheck.errors import InputError, SceneError
 from formcheck.synth import default_camera
 from formcheck.synth.examples import example_pallet
 from formcheck.synth.layout import check_layout, element_image_mask
@@ -49,8 +50,9 @@ def test_openings_must_lie_inside_clear_of_each_other():
     inside = Contour("O", np.array([[200, 200], [500, 200], [500, 500], [200, 500]], float), True)
     _check(_slab("A", 0, 0, openings=(inside, Circle("R", np.array([750.0, 400.0]), 200.0))))
     out = Contour("O", np.array([[800, 200], [1100, 200], [1100, 500], [800, 500]], float), True)
-    with pytest.raises(ValueError, match="element A: opening O does not lie inside the outline"):
+    with pytest.raises(SceneError, match="element A: opening O does not lie inside the outline") as got:
         _check(_slab("A", 0, 0, openings=(out,)))
+    assert isinstance(got.value, InputError) and isinstance(got.value, ValueError)  # told in one line, exit 2
     with pytest.raises(ValueError, match="element A: openings O and R overlap"):
         _check(_slab("A", 0, 0, openings=(inside, Circle("R", np.array([520.0, 400.0]), 200.0))))
     with pytest.raises(ValueError, match="element ids must be unique"):

@@ -12,6 +12,7 @@ import numpy as np
 
 from ..camera import Camera
 from ..design import Circle, Contour, Design
+from ..errors import SceneError
 from ..geometry import contour_sides, line_intersection, signed_area
 from .face import CYLINDER_KEY, DISC_KEY, SIMPLE_KEY, Face
 
@@ -202,12 +203,12 @@ def scene_faces(
 def check_outline(corners, widths_mm) -> None:
     """Refuse an outline the profiles cannot be mitred around: clockwise, and every side of the
     outer edge (``widths_mm`` outward) running the way of its inner side (a side too short for its
-    neighbours' profiles would turn over). Raises ValueError."""
+    neighbours' profiles would turn over). Raises SceneError (a ValueError)."""
     c = np.asarray(corners, float)
     if signed_area(c) <= 0:
-        raise ValueError("an outline must be clockwise as seen from the camera (positive shoelace sum)")
+        raise SceneError("an outline must be clockwise as seen from the camera (positive shoelace sum)")
     outer = offset_corners(c, widths_mm)
     _, d, _ = contour_sides(c)
     e = np.roll(outer, -1, axis=0) - outer
     if np.any(np.einsum("ij,ij->i", e, d) <= 0):
-        raise ValueError("a side of the outline is too short for the profiles around it")
+        raise SceneError("a side of the outline is too short for the profiles around it")

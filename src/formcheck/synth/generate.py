@@ -17,6 +17,7 @@ import numpy as np
 
 from ..camera import Camera
 from ..design import Circle, Design, Pallet
+from ..errors import SceneError
 from ..imaging.transfer import SRGB, linearize
 from .faces import DEFAULT_SHADES, scene_faces
 from .layout import check_layout
@@ -185,13 +186,13 @@ def generate_pallet(
 
     Raises
     ------
-    ValueError
-        Deviations that do not fit an element, elements that overlap, an unknown element id.
+    SceneError
+        (a ValueError) Deviations that do not fit an element, elements that overlap, an unknown element id.
     """
     devs = dict(deviations_by_element or {})
     unknown = sorted(set(devs) - {e.panel_id for e in pallet.elements})
     if unknown:
-        raise ValueError(f"deviations for unknown elements: {', '.join(unknown)}")
+        raise SceneError(f"deviations for unknown elements: {', '.join(unknown)}")
     tes = []
     for e in pallet.elements:
         d = devs.get(e.panel_id, ElementDeviations())

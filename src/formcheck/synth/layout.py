@@ -15,6 +15,7 @@ import cv2
 import numpy as np
 
 from ..camera import Camera
+from ..errors import SceneError
 from ..geometry import to_3d
 from .faces import check_outline, circle_polygon, offset_corners
 from .polygons import polygon_inside, polygons_overlap
@@ -32,21 +33,21 @@ def opening_polygons(te: TrueElement) -> dict:
 
 
 def _check_element(te: TrueElement, widths_mm) -> None:
-    """One element's outline and openings (ValueError naming the element and the opening)."""
+    """One element's outline and openings (SceneError naming the element and the opening)."""
     eid = te.design.panel_id
     try:
         check_outline(te.corners["outline"], widths_mm)
-    except ValueError as exc:
-        raise ValueError(f"element {eid}: {exc}") from None
+    except SceneError as exc:
+        raise SceneError(f"element {eid}: {exc}") from None
     ops = opening_polygons(te)
     for oid, poly in ops.items():
         if not polygon_inside(poly, te.corners["outline"], 1.0):
-            raise ValueError(f"element {eid}: opening {oid} does not lie inside the outline (1 mm clear of it)")
+            raise SceneError(f"element {eid}: opening {oid} does not lie inside the outline (1 mm clear of it)")
     ids = list(ops)
     for i, a in enumerate(ids):
         for b in ids[i + 1 :]:
             if polygons_overlap(ops[a], ops[b], 0.0):
-                raise ValueError(f"element {eid}: openings {a} and {b} overlap")
+                raise SceneError(f"element {eid}: openings {a} and {b} overlap")
 
 
 def element_image_mask(te: TrueElement, widths_mm, camera: Camera, dilate_px: int = 3) -> np.ndarray:
@@ -80,12 +81,12 @@ def check_layout(elements, widths_mm, camera: Camera) -> None:
 
     Raises
     ------
-    ValueError
-        Naming the element(s) and what is wrong.
+    SceneError
+        (a ValueError) Naming the element(s) and what is wrong.
     """
     ids = [te.design.panel_id for te in elements]
     if len(set(ids)) != len(ids):
-        raise ValueError(f"element ids must be unique, got {ids}")
+        raise SceneError(f"element ids must be unique, got {ids}")
     for te, w in zip(elements, widths_mm):
         _check_element(te, w)
     if len(elements) < 2:
@@ -94,12 +95,12 @@ def check_layout(elements, widths_mm, camera: Camera) -> None:
     for i in range(len(elements)):
         for j in range(i + 1, len(elements)):
             if polygons_overlap(outers[i], outers[j], 0.0):
-                raise ValueError(f"elements {ids[i]} and {ids[j]}: their profiles overlap on the table")
+                raise SceneError(f"elements {ids[i]} and {ids[j]}: their profiles overlap on the table")
     masks = [element_image_mask(te, w, camera) for te, w in zip(elements, widths_mm)]
     for i in range(len(elements)):
         for j in range(i + 1, len(elements)):
             if np.any(masks[i] & masks[j]):
-                raise ValueError(
+                raise SceneError(
                     f"elements {ids[i]} and {ids[j]} overlap in the image (their profiles, seen "
                     "with parallax, come within 6 px): leave more room between them"
                 )

@@ -18,6 +18,7 @@ import numpy as np
 
 from ..camera import Camera
 from ..design import Circle, Design, Pallet, contour_sides
+from ..errors import SceneError
 from ..measure.deviation import DEVIATION_FIELDS, deviation_vector, opening_position_deviation
 from .face import Face
 from .faces import DEFAULT_SHADES, scene_faces, side_lines_corners
@@ -42,13 +43,13 @@ __all__ = [
 
 def per_side(values, n: int, name: str) -> np.ndarray:
     """One value per side of an n-sided contour, shape (n,): ``values`` as given when it has n of
-    them, zeros when it is empty or all zero (the default of any contour); else ValueError."""
+    them, zeros when it is empty or all zero (the default of any contour); else SceneError (a ValueError)."""
     v = tuple(float(x) for x in values)
     if len(v) == n:
         return np.asarray(values, float)
     if not any(v):
         return np.zeros(n)
-    raise ValueError(f"{name}: {len(v)} values given for a contour of {n} sides")
+    raise SceneError(f"{name}: {len(v)} values given for a contour of {n} sides")
 
 
 @dataclass(frozen=True)
@@ -196,7 +197,7 @@ def true_circles(design: Design, dev: Deviations, openings: dict | None = None) 
     for o in design.circles:
         cd = openings.get(o.id, CircleDeviation())
         if cd.diameter_mm <= -o.diameter_mm:
-            raise ValueError(f"opening {o.id}: a diameter change of {cd.diameter_mm:g} mm leaves no opening")
+            raise SceneError(f"opening {o.id}: a diameter change of {cd.diameter_mm:g} mm leaves no opening")
         c = np.asarray(o.center_mm, float) + np.asarray(cd.shift_mm, float)
         out[o.id] = (
             _place(c[None], centre, dev.placement_mm, dev.placement_deg)[0],
@@ -208,15 +209,15 @@ def true_circles(design: Design, dev: Deviations, openings: dict | None = None) 
 def true_element(design: Design, dev: Deviations = Deviations(), openings: dict | None = None) -> TrueElement:
     """The element as built with these deviations (:func:`true_corners`, :func:`true_circles`).
 
-    Raises ValueError for an opening's deviation of the wrong kind or of an unknown opening.
+    Raises SceneError (a ValueError) for an opening's deviation of the wrong kind or of an unknown opening.
     """
     openings = dict(openings or {})
     kinds = {o.id: isinstance(o, Circle) for o in design.openings}
     for oid, od in openings.items():
         if oid not in kinds:
-            raise ValueError(f"element {design.panel_id}: no opening {oid!r} to deviate")
+            raise SceneError(f"element {design.panel_id}: no opening {oid!r} to deviate")
         if kinds[oid] != isinstance(od, CircleDeviation):
-            raise ValueError(
+            raise SceneError(
                 f"element {design.panel_id}: opening {oid!r} needs a "
                 f"{'CircleDeviation' if kinds[oid] else 'OpeningDeviation'}"
             )

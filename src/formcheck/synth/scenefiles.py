@@ -8,7 +8,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..design import Contour, Pallet, design_from_dict, rectangle_design
-from ..errors import InputError
+from ..errors import InputError, SceneError
 from .generate import Scene, SceneOptions, generate, generate_pallet
 from .scene import Deviations, default_camera
 
@@ -89,7 +89,7 @@ def build_scene(
     )
     try:
         return generate(design, cam, dev, options=opts, markers=markers)
-    except ValueError as exc:  # a layout the deviations make undrawable: an opening outside the outline built
+    except SceneError as exc:  # a layout the deviations make undrawable: an opening outside the outline built
         raise InputError(f"the panel as built with these deviations cannot be drawn: {exc}") from None
 
 
@@ -127,5 +127,5 @@ def build_pallet_scene(
     )
     try:
         return generate_pallet(pallet, cam, deviations, opts, markers=markers)
-    except ValueError as exc:
+    except SceneError as exc:
         raise InputError(f"pallet {pallet.pallet_id}: {exc}") from None
