@@ -140,14 +140,12 @@ def _by_fine_fits(
 
 def _top_plane_edges(res: SideResult, width) -> dict:
     """Where the edges that carried a measured explanation lie on the top plane at the side's middle
-    (mm, the band's v): its inner top edge, and its outer top edge as fitted (not less the width)."""
+    (mm, the band's v), by role: its inner top edge, and its outer top edge as fitted (the
+    diagnostics give it less the width)."""
     dg = res.diag or {}
     fits, used = dg.get("fits", {}), dg.get("edges_used") or []
-    out = {}
-    for r in ("top", "outer"):
-        if ROLE_NAMES[r] in used and r in fits:
-            out[r] = fits[r]["v_mid_mm"] + (width[0] if r == "outer" and width is not None else 0.0)
-    return out
+    shift = {"top": 0.0, "outer": np.nan if width is None else width[0]}
+    return {r: fits[r]["v_mid_mm"] + shift[r] for r in shift if ROLE_NAMES[r] in used and r in fits}
 
 
 def _face_hides(res: SideResult, rival: SideResult, face, width, h: float) -> str | None:
@@ -162,15 +160,14 @@ def _face_hides(res: SideResult, rival: SideResult, face, width, h: float) -> st
     profile, whose top edge, seen on the profile tops' plane, falls a parallax beyond them)."""
     if face[0] is None or res.reason is not None or rival.reason is not None:
         return None
-    mine, theirs = _top_plane_edges(res, width), _top_plane_edges(rival, width)
-    if "top" in mine:
-        v_top = mine["top"]
-    elif "outer" in mine and width is not None:
-        v_top = mine["outer"] - width[0]
-    else:
+    dg = res.diag or {}
+    fits, used = dg.get("fits", {}), dg.get("edges_used") or []
+    carried = [r for r in ("top", "outer") if ROLE_NAMES[r] in used and r in fits]
+    if not carried:
         return None
+    v_top = fits[carried[0]]["v_mid_mm"]  # the inner top edge, where its edges put it
     lo, hi = v_top - abs(face[0]) + h, v_top - h
-    for r, v in theirs.items():
+    for r, v in _top_plane_edges(rival, width).items():
         if lo < v < hi:
             return (
                 f"its inner face, which would be seen from {v_top - abs(face[0]):+.1f} to {v_top:+.1f} mm, would hide "

@@ -33,15 +33,6 @@ from .photoreal import photoreal
 from .protocol import ValidationSpec, run_cases, subset, summarize
 
 
-def _median_time(fn, n):
-    ts = []
-    for _ in range(n):
-        t = time.perf_counter()
-        fn()
-        ts.append(time.perf_counter() - t)
-    return statistics.median(ts), min(ts)
-
-
 def _in_turns(fns: dict, n: int) -> dict:
     """``(median, min)`` of each function, timed in turns, round after round: all see the same state
     of a shared machine (its load and the cost of fresh memory drift by tens of percent over a run),
@@ -55,6 +46,11 @@ def _in_turns(fns: dict, n: int) -> dict:
             fns[k]()
             ts[k].append(time.perf_counter() - t)
     return {k: (statistics.median(v), min(v)) for k, v in ts.items()}
+
+
+def _median_time(fn, n):
+    """``(median, min)`` of ``n`` runs of ``fn`` (:func:`_in_turns` of one)."""
+    return _in_turns({"": fn}, n)[""]
 
 
 def speed(kind: str, repeats: int) -> dict:
@@ -166,12 +162,11 @@ def pallet_speed(repeats: int) -> dict:
         },
         max(3, repeats // 2),
     )
-    t_imread, t_inspect = got["imread"], got["inspect"]
     return {
         "image": f"4000x3000 JPEG q90, {len(pallet.elements)} elements with "
         f"{sum(len(e.openings) for e in pallet.elements)} openings (ideal scene)",
-        "imread_s": t_imread,
-        "inspect_s": t_inspect,
+        "imread_s": got["imread"],
+        "inspect_s": got["inspect"],
         "verdicts": ", ".join(f"{e['id']} {e['verdict']}" for e in res.report["elements"]),
     }
 
