@@ -7,7 +7,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from formcheck.detect import side
+from formcheck.detect import explanation, side
 from formcheck.detect.bands import Band, Line
 from formcheck.detect.combine import Fit, combine, lone_check
 from formcheck.detect.crosssection import Section
@@ -115,8 +115,8 @@ LONE = _res()  # one edge: says nothing of the profile
     ],
 )
 def test_what_makes_one_profile(res, one, not_one):
-    assert side._one_profile(res) is one
-    assert (side._not_one_profile(res) is not None) is not_one
+    assert explanation.one_profile(res) is one
+    assert (explanation.not_one_profile(res) is not None) is not_one
 
 
 def _ambiguous():
@@ -242,8 +242,8 @@ ELSEWHERE = _res(outer_elsewhere=(6.5, 1.0))  # its outer top edge found 6.5 mm 
 
 
 def test_an_outer_edge_found_clearly_off_the_width_is_no_profile_of_this_width():
-    assert side._not_one_profile(ELSEWHERE) is not None
-    assert not side._one_profile(ELSEWHERE)
+    assert explanation.not_one_profile(ELSEWHERE) is not None
+    assert not explanation.one_profile(ELSEWHERE)
 
 
 @pytest.mark.parametrize(
@@ -282,3 +282,47 @@ def test_a_side_decided_by_a_misplaced_outer_edge_goes_to_the_other_explanation_
         assert r.reason is not None and "off the profile's width" in r.reason
     else:
         assert r.reason is None and "-75 mm away" in r.diag["decided_by"]  # the near one, refused
+
+
+UNFOUND = _res(not_found_finely=["foot"])  # its top edge measured cleanly, the credited foot not found finely
+
+
+@pytest.mark.parametrize(
+    "score, contrast, missing, decides",
+    [(1.27, 0.6, ["foot"], True), (2.4, 0.6, ["foot"], False), (1.5, 0.1, ["foot"], True), (1.9, 0.1, ["foot"], False)],
+)
+def test_a_side_decided_by_an_edge_the_fine_fit_does_not_find_is_in_doubt(score, contrast, missing, decides):
+    """The coarse search credited the near explanation with its inner foot (a flange's end, a shadow
+    passes for it in millimetre windows), which the fine fit does not find: where that edge's share
+    of the score is what set it above the other explanation (0.86), the side is in doubt."""
+    sec = replace(_ambiguous(), ambiguous=None, score=score, runner_up=0.86, contrast={"top": 0.6, "foot": contrast})
+    why = side._unconfirmed(sec, _res(not_found_finely=missing))
+    assert (why is not None) is decides
+    if decides:
+        assert why.startswith("ambiguous: its inner foot, credited") and "not found by the fine fit" in why
+    assert side._unconfirmed(sec, ONE_FACE) is None  # every credited edge found
+    assert side._unconfirmed(sec, _res("no edge", not_found_finely=missing)) is None  # refused anyway
+
+
+@pytest.mark.parametrize(
+    "mine, far, outcome",
+    [
+        (UNFOUND, ONE_FACE, "ambiguous"),  # the other's edges make one profile, its own do not: in doubt
+        (UNFOUND, LONE, "kept"),  # the other says nothing either: measured as it was
+        (replace(UNFOUND, diag={**UNFOUND.diag, "height": {"height_mm": 200.0}}), ONE_FACE, "kept"),  # both profiles
+        (UNFOUND, NOT_FACE, "kept"),
+    ],
+)
+def test_a_side_in_doubt_is_refused_only_where_the_other_explanation_is_a_profile(monkeypatch, mine, far, outcome):
+    """A side whose credited edge the fine fit does not find keeps its measurement unless the other
+    explanation, measured finely, makes one profile while its own edges do not (then: ambiguous,
+    never the wrong edge with a small U)."""
+    got = {0.0: mine, 75.0: far}
+    monkeypatch.setattr(side, "_measure_section", lambda img, band, sec, *a: got[sec.line.v0])
+    sec = replace(_ambiguous(), ambiguous=None, score=1.27, runner_up=0.86, contrast={"top": 0.6, "foot": 0.6})
+    band = Band(np.zeros(2), np.array([1.0, 0.0]), np.array([0.0, -1.0]), 3000.0)
+    r = side.measure_side(None, band, sec, (-40.0, 30.0), -200.0, 1.0, 1.0, (60.0, 0.2, 4), GuidedParams())
+    if outcome == "kept":
+        assert r is mine
+    else:
+        assert r.reason is not None and "not found by the fine fit" in r.reason, r.reason

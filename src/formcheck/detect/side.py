@@ -8,7 +8,7 @@ agree with each other; the top edge with the foot gives the profile height.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import replace
 
 import numpy as np
 
@@ -17,22 +17,11 @@ from .bands import Band
 from .coarse import edge_weight
 from .combine import Fit, combine, edge_on_pull_px, fit_stats, local_effects, lone_check, profile_height, width_gap
 from .crosssection import ROLE_NAMES, Section
+from .explanation import SideResult, face_hides, not_one_profile, one_profile
 from .params import GuidedParams
 from .subpixel import FineImage, fine_halfwidth_mm, fine_two_pass, fit_problem
 
 __all__ = ["SideResult", "measure_side"]
-
-
-@dataclass(frozen=True)
-class SideResult:
-    reason: str | None
-    beta: np.ndarray | None = None  # (a, b) of v = a + b·u on the band of the inner top edge
-    cov: np.ndarray | None = None
-    stats: dict | None = None
-    seen_ends: tuple = (False, False)
-    points_px: np.ndarray | None = None
-    notes: tuple = ()
-    diag: dict | None = None
 
 
 #: A side carried by its inner foot alone needs a cross-section seen at least this well (about one
@@ -75,16 +64,21 @@ def measure_side(
     if why is not None:
         return SideResult(why, diag=d)
     res = _measure_section(img, band, sec, face, z, gsd, gsd_foot, width, p, dict(d))
-    why = None if sec.alternative is None else _outer_elsewhere(sec, sec.alternative, res)
-    if why is not None and sec.alternative is not None:
+    if sec.alternative is None:
+        return res
+    why = _outer_elsewhere(sec, sec.alternative, res)
+    if why is not None:
         return _by_fine_fits(img, band, sec, sec.alternative, face, z, gsd, gsd_foot, width, p, why, d)
+    why = _unconfirmed(sec, res)
+    if why is not None:  # ambiguous only if the other explanation's edges make a profile and its own do not
+        return _by_fine_fits(img, band, sec, sec.alternative, face, z, gsd, gsd_foot, width, p, why, d, res)
     return res
 
 
 def _outer_elsewhere(sec: Section, alt: Section, res: SideResult) -> str | None:
     """Why a measured side is ambiguous after all: the outer top edge the coarse search credited to
     its cross-section stands, finely, clearly off the profile's width from its measured edge (more
-    than twice what one profile's two edges may; :func:`_not_one_profile`), and that edge's share of
+    than twice what one profile's two edges may; :func:`not_one_profile`), and that edge's share of
     the score is what set it above the other explanation; else None.
 
     The coarse windows reach millimetres either way, so they can credit an explanation with an edge
@@ -102,8 +96,41 @@ def _outer_elsewhere(sec: Section, alt: Section, res: SideResult) -> str | None:
     )
 
 
+def _unconfirmed(sec: Section, res: SideResult) -> str | None:
+    """Why a measured side is ambiguous after all: edges its cross-section was credited with by the
+    coarse search are not found by the fine fits (none, or none clean), and their share of the score
+    is what set it above the other explanation; else None.
+
+    The coarse windows average millimetres of band, so a texture step, a flange's end or a shadow
+    can pass there for an edge the model puts at that place; the fine fit, one pixel across, finds
+    that no straight edge is there. Without that edge's share the other explanation is as good."""
+    missing = (res.diag or {}).get("not_found_finely") or []
+    if res.reason is not None or not missing:
+        return None
+    share = float(sum(edge_weight(sec.contrast[r]) for r in missing))
+    if share < sec.score - sec.runner_up:  # it did not decide
+        return None
+    names = " and ".join(ROLE_NAMES[r] for r in missing)
+    return (
+        f"ambiguous: its {names}, credited by the coarse search (scores {sec.score:.2f} and {sec.runner_up:.2f}), "
+        "not found by the fine fit, while the other explanation's edges make one profile; not measured"
+    )
+
+
 def _by_fine_fits(
-    img, band, sec: Section, alt: Section, face, z, gsd, gsd_foot, width, p, why: str, d: dict
+    img,
+    band,
+    sec: Section,
+    alt: Section,
+    face,
+    z,
+    gsd,
+    gsd_foot,
+    width,
+    p,
+    why: str,
+    d: dict,
+    kept: SideResult | None = None,
 ) -> SideResult:
     """An ambiguous side decided by the fine fits, or refused with ``why``.
 
@@ -111,10 +138,12 @@ def _by_fine_fits(
     edge with the gap before it) can pass there for the profile's cross-section. The fine fits can
     tell: the top edge and the foot of one profile make a face of the design's height, and its two
     top edges stand the profile's width apart. The side is measured on one explanation when its
-    edges make one profile (:func:`_one_profile`) and the other's clearly do not
-    (:func:`_not_one_profile`), or when it is measured cleanly, its own edges do not refute it, the
+    edges make one profile (:func:`one_profile`) and the other's clearly do not
+    (:func:`not_one_profile`), or when it is measured cleanly, its own edges do not refute it, the
     other's do not make one profile, and the other's inner face would hide one of them
-    (:func:`_face_hides`); else it stays ambiguous."""
+    (:func:`face_hides`); else it stays ambiguous. ``kept``: the side's own measurement, kept
+    unless the other explanation's edges make one profile and its own do not (a side whose credited
+    edges were not all found finely, :func:`_unconfirmed`)."""
     if alt.line is None or sec.line is None:  # a bug: choose() gives an alternative only to a line
         raise RuntimeError("_by_fine_fits: an explanation without its line")
 
@@ -129,76 +158,15 @@ def _by_fine_fits(
     apart = alt.line.v0 - sec.line.v0
     h = fine_halfwidth_mm(gsd, p)
     for a, b, dv in ((mine, other, apart), (other, mine, -apart)):
-        no = _not_one_profile(b) if _one_profile(a) else None
-        if no is None and a.reason is None and _not_one_profile(a) is None and not _one_profile(b):
-            no = _face_hides(b, a, face, width, h)  # a clean one, not refuted by itself, against no profile
+        no = not_one_profile(b) if one_profile(a) else None
+        if no is None and a.reason is None and not_one_profile(a) is None and not one_profile(b):
+            no = face_hides(b, a, face, width, h)  # a clean one, not refuted by itself, against no profile
         if no is not None:
             note = f"two explanations at first; the other one, {dv:+.0f} mm away, is refused: {no}"
             return replace(a, notes=a.notes + (note,), diag={**(a.diag or {}), "decided_by": note})
+    if kept is not None and not (one_profile(other) and not one_profile(mine)):
+        return kept
     return SideResult(why, diag=d)
-
-
-def _top_plane_edges(res: SideResult, width) -> dict:
-    """Where the edges that carried a measured explanation lie on the top plane at the side's middle
-    (mm, the band's v), by role: its inner top edge, and its outer top edge as fitted (the
-    diagnostics give it less the width)."""
-    dg = res.diag or {}
-    fits, used = dg.get("fits", {}), dg.get("edges_used") or []
-    shift = {"top": 0.0, "outer": np.nan if width is None else width[0]}
-    return {r: fits[r]["v_mid_mm"] + shift[r] for r in shift if ROLE_NAMES[r] in used and r in fits}
-
-
-def _face_hides(res: SideResult, rival: SideResult, face, width, h: float) -> str | None:
-    """Why an explanation cannot be the profile's because its inner face would hide an edge the
-    other one was measured on, or None.
-
-    Where the inner face is in view, its image on the top plane lies between the foot's image (the
-    parallax before the inner top edge) and that edge: every pixel there shows the face (a magnet
-    against it hides a stretch, no more). A clean straight edge along the side measured well inside
-    that image (a fine window clear of both ends) cannot be there if the face is: the explanation
-    is another structure taken for a profile (the pallet's fixed steel edge, lower than the
-    profile, whose top edge, seen on the profile tops' plane, falls a parallax beyond them)."""
-    if face[0] is None or res.reason is not None or rival.reason is not None:
-        return None
-    dg = res.diag or {}
-    fits, used = dg.get("fits", {}), dg.get("edges_used") or []
-    carried = [r for r in ("top", "outer") if ROLE_NAMES[r] in used and r in fits]
-    if not carried:
-        return None
-    v_top = fits[carried[0]]["v_mid_mm"]  # the inner top edge, where its edges put it
-    lo, hi = v_top - abs(face[0]) + h, v_top - h
-    for r, v in _top_plane_edges(rival, width).items():
-        if lo < v < hi:
-            return (
-                f"its inner face, which would be seen from {v_top - abs(face[0]):+.1f} to {v_top:+.1f} mm, would hide "
-                f"the other's {ROLE_NAMES[r]} measured at {v:+.1f} mm"
-            )
-    return None
-
-
-def _one_profile(res: SideResult) -> bool:
-    """Measured on edges that make one profile: a face of the design's height, or two top edges the
-    profile's width apart."""
-    dg = res.diag or {}
-    gap = dg.get("width_gap")
-    return res.reason is None and ("height" in dg or (gap is not None and abs(gap[0]) <= gap[1]))
-
-
-def _not_one_profile(res: SideResult) -> str | None:
-    """Why an explanation's edges cannot be one profile's (refused by :func:`_height_mismatch`; two top
-    edges farther from the width than twice what one profile's may be, the outer one also when found
-    only in the wide window, :func:`_outer_off`; or of the other sign than a forced polarity), or
-    None. (The foot and outer edge's own check, at once the limit, is a fine one: here it counts at
-    twice the limit too.)"""
-    dg = res.diag or {}
-    if dg.get("not_one_face") or dg.get("other_polarity"):
-        return res.reason
-    for gap in (dg.get("width_gap"), dg.get("outer_elsewhere")):
-        if gap is not None and abs(gap[0]) > 2.0 * gap[1]:
-            return (
-                f"its edges stand {gap[0]:+.1f} mm off the profile's width from each other (limit ±{2 * gap[1]:.1f} mm)"
-            )
-    return None
 
 
 def _measure_section(img, band, sec: Section, face, z, gsd, gsd_foot, width, p: GuidedParams, d: dict) -> SideResult:
@@ -223,6 +191,8 @@ def _measure_section(img, band, sec: Section, face, z, gsd, gsd_foot, width, p: 
     if not fits:
         return SideResult("edge not found along its length", diag=d)
     clean = {r: f for r, f in fits.items() if fit_problem(f.as_tuple(), p) is None}
+    if any(r not in clean for r in roles):  # credited by the coarse search, not found here
+        d["not_found_finely"] = [r for r in roles if r not in clean]
     if not clean:
         f0 = next(iter(fits.values()))
         return SideResult(fit_problem(f0.as_tuple(), p), stats=fit_stats(f0.fit, len(f0.u)), diag=d)
