@@ -107,7 +107,10 @@ def test_validate_force_replaces(tmp_path, monkeypatch):
         (["--subset", "0"], "Invalid value for '--subset': 0 is not in the range x>=1."),
         (["--jobs", "0"], "Invalid value for '--jobs': 0 is not in the range 1<=x<=256."),
         (["--detector", "magic"], "Invalid value for '--detector': 'magic' is not one of 'guided', 'harris', 'both'."),
-        (["--scene", "photo"], "Invalid value for '--scene': 'photo' is not one of 'ideal', 'realistic', 'shapes'."),
+        (
+            ["--scene", "photo"],
+            "Invalid value for '--scene': 'photo' is not one of 'ideal', 'realistic', 'shapes', 'shapes-realistic'.",
+        ),
         (["--image-size", "abc"], "Invalid value: image size: expected WIDTHxHEIGHT in pixels, got 'abc'"),
         (["--image-size", "10x10"], "Invalid value: image size: between 64x64 and 60 megapixels"),
     ],

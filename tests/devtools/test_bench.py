@@ -13,6 +13,7 @@ from formcheck.design import rectangle_design
 from formcheck.devtools.benchpage import render_md
 from formcheck.devtools.photoreal import photoreal
 from formcheck.devtools.protocol import summarize
+from formcheck.devtools.shapes_protocol import summarize_shapes
 from formcheck.synth import Deviations, default_camera, generate
 
 SIDES = ("top", "right", "bottom", "left")
@@ -153,7 +154,10 @@ def test_render_md_has_its_sections(scored, tmp_path):
             }
         )
     )
-    md = render_md(sp, su, acc, {"full": str(val)}, {"tiny": scored, "absent": None})
+    shape_row = {"group": "side offset", "field": "offset_0", "shape": "l_wall", "measured": True, "error": -60.0}
+    shapes = {"realistic": {"summary": summarize_shapes([{**shape_row, "U": 0.1, "scene_kind": "realistic"}])}}
+    shapes["realistic"].update(cases=1, elapsed_s=15.0)
+    md = render_md(sp, su, acc, {"full": str(val)}, {"tiny": scored, "absent": None}, shapes=shapes)
     lines = md.splitlines()
     heads = [ln for ln in lines if ln.startswith("#")]
     assert heads == [
@@ -163,6 +167,8 @@ def test_render_md_has_its_sections(scored, tmp_path):
         "## Accuracy on generated scenes",
         "### ideal scenes: random subset of 1 cases (12 s)",
         "### Reading the numbers",
+        "## Accuracy on generated shapes (issue 10)",
+        "### realistic shapes: 1 of the 40 cases (15 s)",
         "### Photoreal scenes from another renderer: `tiny`",
         "### Validation run, full: 2401 cases, 10.0 min on 2 processes",
     ]
@@ -176,6 +182,7 @@ def test_render_md_has_its_sections(scored, tmp_path):
     assert f"| {m['verdicts_right']} |" in row
     assert md.count("dw_mm     paper") == 2  # Table 1 beside the paper, in the accuracy and the validation run
     assert md.endswith("\n") and "`absent`" not in md
+    assert "straight sides measured: 1, on another edge (over 5 mm off): 1" in lines
 
 
 def test_other_commands_sections_are_kept():

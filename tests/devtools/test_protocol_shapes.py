@@ -112,11 +112,30 @@ def test_summary_of_hand_made_rows():
     assert lines[0].split() == ["group", "unit", "measured", "MAE", "max", "RMSE", "within", "U", "target"]
     assert lines[2].split() == ["opening", "size", "mm", "1/1", "0.010", "0.010", "0.010", "100.0%", "≤0.02"]
     assert lines[3].split() == ["side", "offset", "mm", "2/3", "0.020", "0.030", "0.022", "50.0%", "≤0.02"]
-    assert lines[-2] == "targets (MAE): side offset met, opening size met, circle diameter NOT met"
+    assert lines[-3] == "targets (MAE): side offset met, opening size met, circle diameter NOT met"
+    assert lines[-2] == "straight sides measured: 2, on another edge (over 5 mm off): 0"
     assert lines[-1] == (
         "verdicts of 4 elements against the truth (in/out of tolerance): pass 1/1, fail 0/1, "
         "inconclusive 1/0; false passes: 1"
     )
+
+
+def test_sides_on_another_edge_are_counted_and_realistic_runs_say_the_targets_are_not_theirs():
+    rows = [
+        _row("side offset", 0.2),
+        _row("side offset", -60.1),  # a profile width off: another edge
+        _row("opening side offset", 5.5),
+        _row("opening side offset", 4.9),
+        _row("side offset", 0.0, measured=False),
+        _row("opening size", 60.0),  # not a side: not counted
+    ]
+    for r in rows:
+        r["scene_kind"] = "realistic"
+    s = summarize_shapes(rows)
+    assert s["kind"] == "realistic" and s["sides_measured"] == 4 and s["sides_wrong_edge"] == 2
+    lines = shapes_table_text(s).splitlines()
+    assert lines[-3].startswith("targets (MAE, set for ideal scenes; these are realistic): side offset NOT met")
+    assert lines[-2] == "straight sides measured: 4, on another edge (over 5 mm off): 2"
 
 
 @pytest.fixture(scope="module")
@@ -194,6 +213,25 @@ def test_validate_scene_shapes(tmp_path):
     rows = list(csv.DictReader((out / "results.csv").open()))
     assert {x["case"] for x in rows} == {str(shape_cases(1, 5)[0][0])}
     assert sum(1 for x in rows if x["field"] == "verdict") == data["summary"]["elements"]
+
+
+def test_validate_scene_shapes_realistic(tmp_path):
+    """The same cases rendered realistic: the spec says so, every row carries it, the table says the
+    targets are the ideal scenes'."""
+    out = tmp_path / "v"
+    r = _validate("--scene", "shapes-realistic", "--subset", "1", "--jobs", "1", "--seed", "5", "--out", out)
+    assert r.exit_code == 0, r.output
+    data = json.loads((out / "results.json").read_text())
+    assert data["spec"]["scene"] == "shapes-realistic" and data["spec"]["kind"] == "realistic"
+    assert data["summary"]["kind"] == "realistic" and data["summary"]["sides_measured"] >= 0
+    assert "targets (MAE, set for ideal scenes; these are realistic)" in r.output
+    rows = list(csv.DictReader((out / "results.csv").open()))
+    assert {x["scene_kind"] for x in rows} == {"realistic"}
+
+
+def test_a_shapes_spec_of_an_unknown_kind_is_refused():
+    with pytest.raises(ValueError, match="unknown scene kind 'photo'"):
+        run_shape_case(ShapeSpec(kind="photo"), 0, "l_wall")
 
 
 def test_validate_scene_shapes_takes_the_guided_detector_only(tmp_path):

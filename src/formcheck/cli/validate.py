@@ -22,15 +22,15 @@ from .common import force_option, parse_image_size
 def _plan(scene: str, detector: str | None, subset_n, image_size, seed):
     """The run's spec, cases, summary function, table function and its spec as JSON."""
     size = parse_image_size(image_size)
-    if scene == "shapes":
+    if scene in ("shapes", "shapes-realistic"):
         if detector not in (None, "guided"):
             raise click.BadParameter(
-                "--scene shapes is inspected with the guided detector only "
+                f"--scene {scene} is inspected with the guided detector only "
                 "(the harris baseline measures four-sided panels)",
                 param_hint="'--detector'",
             )
-        shapes = ShapeSpec(image_size=size, seed=seed)
-        js = {**dataclasses.asdict(shapes), "scene": "shapes", "image_size": list(size), "detectors": ["guided"]}
+        shapes = ShapeSpec(kind="realistic" if scene == "shapes-realistic" else "ideal", image_size=size, seed=seed)
+        js = {**dataclasses.asdict(shapes), "scene": scene, "image_size": list(size), "detectors": ["guided"]}
         return shapes, shape_cases(subset_n, seed), summarize_shapes, shapes_table_text, js
     dets = ("guided", "harris") if detector in (None, "both") else (detector,)
     spec = ValidationSpec(scene=scene, image_size=size, detectors=dets, seed=seed)
@@ -50,15 +50,16 @@ def _plan(scene: str, detector: str | None, subset_n, image_size, seed):
     "--detector",
     type=click.Choice(["guided", "harris", "both"]),
     default=None,
-    help="Detector(s) to run [default: both; guided for --scene shapes].",
+    help="Detector(s) to run [default: both; guided for --scene shapes and shapes-realistic].",
 )
 @click.option(
     "--scene",
-    type=click.Choice(["ideal", "realistic", "shapes"]),
+    type=click.Choice(["ideal", "realistic", "shapes", "shapes-realistic"]),
     default="ideal",
     show_default=True,
     help="ideal/realistic: the paper's 2401 rectangles; shapes: polygons, polygonal and round openings, "
-    "pallets of several elements (40 ideal scenes, random deviations).",
+    "pallets of several elements (40 ideal scenes, random deviations); shapes-realistic: the same 40 "
+    "cases rendered realistic (sRGB JPEG, finishes, fixed edge, magnets, dirt, shadows).",
 )
 @click.option(
     "--subset",
@@ -76,9 +77,10 @@ def validate(outdir, detector, scene, subset_n, image_size, jobs, seed, force):
 
     7 values each of left/right side orientation (-1.5..1.5 deg), width and height
     deviation (-15..15 mm): 2401 generated scenes, each inspected and compared with truth.
-    Errors: width/height in mm, orientations in degrees. With --scene shapes: every side,
-    extent, opening and circle of issue 10's shapes against the truth, the fraction of errors
-    within their U, and the verdicts against the truth (false passes).
+    Errors: width/height in mm, orientations in degrees. With --scene shapes (or
+    shapes-realistic): every side, extent, opening and circle of issue 10's shapes against the
+    truth, the fraction of errors within their U, the straight sides on another edge, and the
+    verdicts against the truth (false passes).
     """
 
     def run():

@@ -13,7 +13,7 @@ import sys
 import tempfile
 import time
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 import click
 import cv2
@@ -31,6 +31,10 @@ from ..synth.generate import generate_pallet
 from .benchpage import _kept_sections, render_md
 from .photoreal import photoreal
 from .protocol import ValidationSpec, run_cases, subset, summarize
+from .shapes_protocol import ShapeSpec, shape_cases, summarize_shapes
+
+#: Cases of each shapes table (of the protocol's 40; ideal and realistic).
+SHAPE_CASES = 20
 
 
 def _in_turns(fns: dict, n: int) -> dict:
@@ -200,6 +204,14 @@ def accuracy(scene: str, n: int, image_size=(2592, 1944)) -> dict:
     return {"summary": summarize(rows), "cases": len(cases), "elapsed_s": time.perf_counter() - t}
 
 
+def shapes_accuracy(kind: Literal["ideal", "realistic"], n: int) -> dict:
+    """Issue 10's shapes protocol (``validate --scene shapes``, of ``kind`` scenes) on ``n`` cases, on all cores."""
+    cases = shape_cases(n, 0)
+    t = time.perf_counter()
+    rows = run_cases(ShapeSpec(kind=kind), cases)
+    return {"summary": summarize_shapes(rows), "cases": len(cases), "elapsed_s": time.perf_counter() - t}
+
+
 #: The photoreal scene sets beside the repository (``../shared/scenes``), when present.
 DEFAULT_SCENES = Path(__file__).resolve().parents[4] / "shared" / "scenes"
 
@@ -245,9 +257,14 @@ def main(out, repeats, accuracy_cases, validation, skip_accuracy, scenes):
         for scene in ("ideal", "realistic"):
             acc[scene] = accuracy(scene, accuracy_cases)
             click.echo(f"accuracy {scene}: done", err=True)
+    shapes = {}
+    if not skip_accuracy:
+        for kind in ("ideal", "realistic"):
+            shapes[kind] = shapes_accuracy(kind, SHAPE_CASES)
+            click.echo(f"shapes {kind}: done", err=True)
     photo = {name: photoreal(Path(scenes) / name) for name in ("dev_factory", "dev_ideal")}
     old = Path(out).read_text() if Path(out).exists() else ""
-    text = render_md(sp, su, acc, vals, photo, pa, keep=_kept_sections(old))
+    text = render_md(sp, su, acc, vals, photo, pa, keep=_kept_sections(old), shapes=shapes)
     Path(out).parent.mkdir(parents=True, exist_ok=True)
     Path(out).write_text(text)
     click.echo(text)

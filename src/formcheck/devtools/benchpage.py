@@ -14,6 +14,7 @@ import numpy as np
 
 from .. import __version__
 from .protocol import table_text
+from .shapes_protocol import shapes_table_text
 
 __all__ = ["render_md"]
 
@@ -30,11 +31,13 @@ def render_md(
     photo: dict | None = None,
     pallet: dict | None = None,
     keep: str = "",
+    shapes: dict | None = None,
 ) -> str:
     """The benchmarks page: speed (one panel, and a pallet of elements), start-up, accuracy on
-    generated and photoreal scenes, validation runs; ``keep``: sections written by other commands
-    (the station's), kept as they are."""
-    L = _speed_md(sp) + _pallet_md(pallet) + _startup_md(su) + _accuracy_md(acc) + _photoreal_md(photo)
+    generated scenes (rectangles, and issue 10's shapes) and photoreal scenes, validation runs;
+    ``keep``: sections written by other commands (the station's), kept as they are."""
+    L = _speed_md(sp) + _pallet_md(pallet) + _startup_md(su) + _accuracy_md(acc) + _shapes_md(shapes)
+    L += _photoreal_md(photo)
     for name, path in validations.items():
         data = json.loads(Path(path).read_text())
         L += [
@@ -166,6 +169,37 @@ def _accuracy_md(acc: dict) -> list:
         "their panels passes (they fail or are inconclusive); on `dev_factory` no side does.",
         "",
     ]
+    return L
+
+
+def _shapes_md(shapes: dict | None) -> list:
+    if not shapes:
+        return []
+    L = [
+        "## Accuracy on generated shapes (issue 10)",
+        "",
+        "`formcheck validate --scene shapes` (and `shapes-realistic`): an L-shaped wall with a door and a round "
+        "opening, a wall with a notch, a cut corner and a window, a slab with two round openings, and the three "
+        "on one pallet, with random deviations; every side, extent, opening and circle against the truth, with "
+        "the guided detector. The targets (MAE) are issue 10's, for ideal scenes.",
+        "",
+    ]
+    for kind, a in shapes.items():
+        L += [
+            f"### {kind} shapes: {a['cases']} of the 40 cases ({a['elapsed_s']:.0f} s)",
+            "",
+            "```",
+            shapes_table_text(a["summary"]),
+            "```",
+            "",
+        ]
+    if "realistic" in shapes:
+        L += [
+            "Not yet right (issues 7 and 10): on the realistic shapes some straight sides stand on another edge, "
+            "up to a profile width or more off with a U of tenths, more often than on the realistic rectangles; "
+            "the verdicts line says whether any of them turned into a false pass.",
+            "",
+        ]
     return L
 
 

@@ -25,7 +25,7 @@ from ..detect import get_detector
 from ..measure import Tolerances
 from ..report import build_report
 from ..synth import Deviations, SceneOptions, default_camera, generate
-from .shapes_protocol import ShapeSpec, run_shape_case
+from .shapes_protocol import WRONG_EDGE_MM, ShapeSpec, run_shape_case
 
 __all__ = [
     "PAPER_TABLE_1",
@@ -79,7 +79,7 @@ def subset(n: int | None, seed: int) -> list[tuple[int, tuple]]:
     return [cases[i] for i in sorted(idx)]
 
 
-def run_cases(spec: ValidationSpec, cases: list, jobs: int | None = None, progress=None) -> list[dict]:
+def run_cases(spec: ValidationSpec | ShapeSpec, cases: list, jobs: int | None = None, progress=None) -> list[dict]:
     """Every case's rows (:func:`run_case`), on ``jobs`` worker processes (default: all cores);
     ``progress(k)`` is called as cases finish, in order."""
     tasks = [(spec, i, c) for i, c in cases]
@@ -139,11 +139,6 @@ def number_at(d, *keys) -> float | None:
             return None
         d = d[k]
     return float(d) if isinstance(d, (int, float)) and np.isfinite(d) else None
-
-
-#: A side measured this far (mm) from its true offset was measured on another edge (a profile's
-#: edges are centimetres apart; a good side is off by tenths).
-WRONG_EDGE_MM = 5.0
 
 
 def side_offset_errors(rep: dict, true_offsets_mm: dict) -> list[float]:

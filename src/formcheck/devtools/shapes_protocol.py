@@ -13,6 +13,7 @@ row per value, and one per element for its verdict). The cases run through
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Literal
 
 import numpy as np
 
@@ -40,14 +41,22 @@ __all__ = [
 SHAPES = ("l_wall", "notched_wall", "round_slab", "pallet")
 #: Cases of the full shapes protocol.
 N_SHAPE_CASES = 40
+#: A side measured this far (mm) from its true offset was measured on another edge (a profile's
+#: edges are centimetres apart; a good side is off by tenths). Shared with the paper's protocol.
+WRONG_EDGE_MM = 5.0
+#: The groups of straight sides' offsets (a side far off its true offset stands on another edge).
+SIDE_GROUPS = ("side offset", "opening side offset")
 #: Issue 10's accuracy targets on ideal shapes: largest mean absolute error of a group, mm.
 SHAPE_TARGETS = {"side offset": 0.02, "opening size": 0.02, "circle diameter": 0.05}
 
 
 @dataclass(frozen=True)
 class ShapeSpec:
-    """Settings shared by every case of a shapes run (ideal scenes, the guided detector)."""
+    """Settings shared by every case of a shapes run (the guided detector): ``kind`` "ideal" (the
+    accuracy targets' scenes) or "realistic" (sRGB JPEG with the realistic layers, as
+    ``synth --kind realistic``: finishes, the fixed steel edge, magnets, dirt, shadows, noise)."""
 
+    kind: Literal["ideal", "realistic"] = "ideal"
     image_size: tuple[int, int] = (2592, 1944)
     camera_height_mm: float = 4500.0
     seed: int = 0
@@ -151,7 +160,9 @@ def run_shape_case(spec: ShapeSpec, index: int, shape: str) -> list[dict]:
     cam = default_camera(pallet, image_size=spec.image_size, height_mm=spec.camera_height_mm)
     seed = spec.seed * 100003 + index
     devs = random_deviations(pallet, np.random.default_rng([seed, 10]), spec.ranges)
-    sc = generate_pallet(pallet, cam, devs, SceneOptions(kind="ideal", seed=seed))
+    if spec.kind not in ("ideal", "realistic"):
+        raise ValueError(f"shapes: unknown scene kind {spec.kind!r} (ideal or realistic)")
+    sc = generate_pallet(pallet, cam, devs, SceneOptions(kind=spec.kind, seed=seed))
     detect = get_detector("guided")
     dets = {e.panel_id: detect(sc.image, cam, e) for e in pallet.elements}
     rep = build_pallet_report(pallet, cam, dets, Tolerances())
@@ -159,7 +170,7 @@ def run_shape_case(spec: ShapeSpec, index: int, shape: str) -> list[dict]:
     rows = []
     for e in pallet.elements:
         truth = sc.truth["elements"][e.panel_id]["deviations"]
-        base = {"case": index, "shape": shape, "element": e.panel_id}
+        base = {"case": index, "shape": shape, "element": e.panel_id, "scene_kind": spec.kind}
         rows += _value_rows(base, e, dets[e.panel_id], cam, truth)
         rows.append(
             {
@@ -200,10 +211,16 @@ def summarize_shapes(rows: list[dict]) -> dict:
             if any(r["shape"] == s for r in vals)
         },
     }
+    kinds = sorted({r.get("scene_kind", "ideal") for r in rows})
+    out["kind"] = kinds[0] if len(kinds) == 1 else "mixed"
     out["targets"] = {
         g: {"mae_max": lim, "met": (out["groups"].get(g, {}).get("mae") is not None and out["groups"][g]["mae"] <= lim)}
         for g, lim in SHAPE_TARGETS.items()
     }
+    # every straight side measured: one more than WRONG_EDGE_MM off its true offset stands on another edge
+    errs = [abs(r["error"]) for r in vals if r["group"] in SIDE_GROUPS and r["measured"]]
+    out["sides_measured"] = len(errs)
+    out["sides_wrong_edge"] = sum(e > WRONG_EDGE_MM for e in errs)
     ver = [r for r in rows if r["field"] == "verdict"]
     conf = {
         v: {
@@ -242,7 +259,17 @@ def shapes_table_text(summary: dict) -> str:
         )
     lines.append("")
     met = [f"{g} {'met' if t['met'] else 'NOT met'}" for g, t in summary["targets"].items()]
-    lines.append("targets (MAE): " + ", ".join(met))
+    kind = summary.get("kind", "ideal")
+    lines.append(
+        ("targets (MAE)" if kind == "ideal" else f"targets (MAE, set for ideal scenes; these are {kind})")
+        + ": "
+        + ", ".join(met)
+    )
+    if "sides_measured" in summary:
+        lines.append(
+            f"straight sides measured: {summary['sides_measured']}, on another edge (over {WRONG_EDGE_MM:g} mm off): "
+            f"{summary['sides_wrong_edge']}"
+        )
     c = summary["confusion"]
     lines.append(
         f"verdicts of {summary['elements']} elements against the truth (in/out of tolerance): "
