@@ -40,17 +40,17 @@ def render_md(
     L += _photoreal_md(photo)
     for name, path in validations.items():
         data = json.loads(Path(path).read_text())
-        L += [
+        L += _table_block(
             f"### Validation run, {name}: {data['cases']} cases, {data['elapsed_s'] / 60:.1f} min on {data['jobs']} processes",
-            "",
-            f"From `make validate` (`formcheck validate --scene {data['spec']['scene']}`, {path}).",
-            "",
-            "```",
             table_text(data["summary"]),
-            "```",
-            "",
-        ]
+            f"From `make validate` (`formcheck validate --scene {data['spec']['scene']}`, {path}).",
+        )
     return "\n".join(L) + "\n" + (("\n" + keep.strip() + "\n") if keep.strip() else "")
+
+
+def _table_block(title: str, table: str, intro: str | None = None) -> list:
+    """A titled plain-text table (a fenced block), with an optional line before it."""
+    return [title, "", *([intro, ""] if intro else []), "```", table, "```", ""]
 
 
 def _speed_md(sp: dict) -> list:
@@ -134,14 +134,10 @@ def _accuracy_md(acc: dict) -> list:
         "",
     ]
     for scene, a in acc.items():
-        L += [
+        L += _table_block(
             f"### {scene} scenes: random subset of {a['cases']} cases ({a['elapsed_s']:.0f} s)",
-            "",
-            "```",
             table_text(a["summary"]),
-            "```",
-            "",
-        ]
+        )
     L += [
         "### Reading the numbers",
         "",
@@ -185,14 +181,9 @@ def _shapes_md(shapes: dict | None) -> list:
         "",
     ]
     for kind, a in shapes.items():
-        L += [
-            f"### {kind} shapes: {a['cases']} of the 40 cases ({a['elapsed_s']:.0f} s)",
-            "",
-            "```",
-            shapes_table_text(a["summary"]),
-            "```",
-            "",
-        ]
+        L += _table_block(
+            f"### {kind} shapes: {a['cases']} of the 40 cases ({a['elapsed_s']:.0f} s)", shapes_table_text(a["summary"])
+        )
     if "realistic" in shapes:
         L += [
             "Not yet right (issues 7 and 10): on the realistic shapes some straight sides stand on another edge, "
