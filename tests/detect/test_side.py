@@ -289,7 +289,13 @@ UNFOUND = _res(not_found_finely=["foot"])  # its top edge measured cleanly, the 
 
 @pytest.mark.parametrize(
     "score, contrast, missing, decides",
-    [(1.27, 0.6, ["foot"], True), (2.4, 0.6, ["foot"], False), (1.5, 0.1, ["foot"], True), (1.9, 0.1, ["foot"], False)],
+    [
+        (1.27, 0.6, ["foot"], True),
+        (2.4, 0.6, ["foot"], False),
+        (1.5, 0.1, ["foot"], True),
+        (1.9, 0.1, ["foot"], False),
+        (1.9, 0.1, ["top", "foot"], True),  # the inner top edge too: 1.0 + 0.76 of the score
+    ],
 )
 def test_a_side_decided_by_an_edge_the_fine_fit_does_not_find_is_in_doubt(score, contrast, missing, decides):
     """The coarse search credited the near explanation with its inner foot (a flange's end, a shadow
@@ -299,7 +305,8 @@ def test_a_side_decided_by_an_edge_the_fine_fit_does_not_find_is_in_doubt(score,
     why = side._unconfirmed(sec, _res(not_found_finely=missing))
     assert (why is not None) is decides
     if decides:
-        assert why.startswith("ambiguous: its inner foot, credited") and "not found by the fine fit" in why
+        names = " and ".join({"top": "inner top edge", "foot": "inner foot"}[r] for r in missing)
+        assert why.startswith(f"ambiguous: its {names}, credited") and "not found by the fine fit" in why
     assert side._unconfirmed(sec, ONE_FACE) is None  # every credited edge found
     assert side._unconfirmed(sec, _res("no edge", not_found_finely=missing)) is None  # refused anyway
 
@@ -311,6 +318,7 @@ def test_a_side_decided_by_an_edge_the_fine_fit_does_not_find_is_in_doubt(score,
         (UNFOUND, LONE, "kept"),  # the other says nothing either: measured as it was
         (replace(UNFOUND, diag={**UNFOUND.diag, "height": {"height_mm": 200.0}}), ONE_FACE, "kept"),  # both profiles
         (UNFOUND, NOT_FACE, "kept"),
+        (replace(NOT_WIDTH, diag={**NOT_WIDTH.diag, "not_found_finely": ["foot"]}), ONE_FACE, "other"),  # refuted
     ],
 )
 def test_a_side_in_doubt_is_refused_only_where_the_other_explanation_is_a_profile(monkeypatch, mine, far, outcome):
@@ -324,5 +332,7 @@ def test_a_side_in_doubt_is_refused_only_where_the_other_explanation_is_a_profil
     r = side.measure_side(None, band, sec, (-40.0, 30.0), -200.0, 1.0, 1.0, (60.0, 0.2, 4), GuidedParams())
     if outcome == "kept":
         assert r is mine
+    elif outcome == "other":  # its own edges refute it, the other's make one profile: measured on that one
+        assert r.reason is None and r.diag is not None and "-75 mm away, is refused" in r.diag["decided_by"]
     else:
         assert r.reason is not None and "not found by the fine fit" in r.reason, r.reason

@@ -223,7 +223,7 @@ def test_validate_scene_shapes_realistic(tmp_path):
     assert r.exit_code == 0, r.output
     data = json.loads((out / "results.json").read_text())
     assert data["spec"]["scene"] == "shapes-realistic" and data["spec"]["kind"] == "realistic"
-    assert data["summary"]["kind"] == "realistic" and data["summary"]["sides_measured"] >= 0
+    assert data["summary"]["kind"] == "realistic" and data["summary"]["sides_measured"] > 0
     assert "targets (MAE, set for ideal scenes; these are realistic)" in r.output
     rows = list(csv.DictReader((out / "results.csv").open()))
     assert {x["scene_kind"] for x in rows} == {"realistic"}
@@ -231,7 +231,7 @@ def test_validate_scene_shapes_realistic(tmp_path):
 
 def test_a_shapes_spec_of_an_unknown_kind_is_refused():
     with pytest.raises(ValueError, match="unknown scene kind 'photo'"):
-        run_shape_case(ShapeSpec(kind="photo"), 0, "l_wall")
+        ShapeSpec(kind="photo")  # type: ignore[arg-type]  # what a caller without types may pass
 
 
 def test_validate_scene_shapes_takes_the_guided_detector_only(tmp_path):

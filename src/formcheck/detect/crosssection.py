@@ -36,6 +36,7 @@ import numpy as np
 
 from .bands import Line
 from .coarse import SideEvidence, step_windows_mm, with_outer_proposals
+from .foreign import set_aside
 
 __all__ = ["ROLE_NAMES", "Section", "width_candidates", "size_adjustments", "choose", "choose_all"]
 
@@ -226,9 +227,14 @@ def _section(t: tuple, runner: float, runner_v0: float | None, alt: tuple | None
     )
 
 
-def choose_all(evidence: dict, pairs: dict, width: float | None, tol: float, kw: dict) -> dict:
+def choose_all(
+    evidence: dict, pairs: dict, width: float | None, tol: float, kw: dict, foreign: dict | None = None
+) -> dict:
     """Each contour's sections: the outline's with the profile width (and the proposals that take a
-    line for the outer top edge), sides that face each other (``pairs``) chosen together."""
+    line for the outer top edge), sides that face each other (``pairs``) chosen together.
+    ``foreign``: by contour id, per side, ``(edges, length)``: where other sides' edges appear in its
+    band (:func:`formcheck.detect.foreign.foreign_edges`) and the side's length (mm); a proposal on
+    one of them is that side's, and a side whose own best is one of them is ambiguous."""
     sections = {}
     for cid, evs in evidence.items():
         w = width  # the box-outs are of the same profile stock as the outline (docs/detector.md)
@@ -239,5 +245,51 @@ def choose_all(evidence: dict, pairs: dict, width: float | None, tol: float, kw:
             adj[i], adj[j] = size_adjustments(evs[i], evs[j], w, tol)
         # the outline's profiles stand on the table, where one can be set a width off; a box-out's far
         # edge lies inside it, and its one seen edge is the concrete's boundary
-        sections[cid] = [choose(ev, w, tol, a, roles_tie=cid == "outline") for ev, a in zip(evs, adj)]
+        tie = cid == "outline"
+        fe = (foreign or {}).get(cid) or [None] * len(evs)
+        sections[cid] = [_apart(ev, w, tol, a, tie, f) for ev, a, f in zip(evs, adj, fe)]
     return sections
+
+
+def _apart(ev: SideEvidence, w, tol: float, adjust, roles_tie: bool, foreign) -> Section:
+    """:func:`choose` with the proposals that stand on other sides' edges set aside.
+
+    Parameters
+    ----------
+    ev : SideEvidence
+    w, tol : float or None, float
+        Profile width and its tolerance (mm), as :func:`choose`.
+    adjust : ndarray or None, shape (n_proposals,)
+        Added to each proposal's score, as :func:`choose`.
+    roles_tie : bool
+    foreign : tuple or None
+        ``(edges, length)``: :class:`~formcheck.detect.foreign.ForeignEdge` lines in this band, and
+        the side's length (mm).
+
+    Returns
+    -------
+    Section
+        Ambiguous, with no alternative to decide for, when the side's own best stands on another
+        side's edge; chosen again without the proposals that do, if none of those lies nearer the
+        design line than the new choice (the rule never lets a farther explanation through in place
+        of a nearer one, which may be the true edge beside a foreign one); else as :func:`choose`.
+    """
+    sec = choose(ev, w, tol, adjust, roles_tie=roles_tie)
+    if not foreign or not foreign[0] or sec.line is None:
+        return sec
+    edges, length = foreign
+    # within the step windows' reach: a proposal that near takes its score from that edge
+    tol_mm = step_windows_mm(ev.samples.dv)[1]
+    hit = set_aside([sec.line], edges, length, tol_mm)[0]
+    if hit is not None:
+        why = f"its edge stands where {hit.what} appears, and cannot be told from it"
+        return replace(sec, ambiguous=why, alternative=None)
+    keep = [h is None for h in set_aside([q.line for q in ev.proposals], edges, length, tol_mm)]
+    if all(keep):
+        return sec
+    rest = replace(ev, proposals=[q for q, k in zip(ev.proposals, keep) if k])
+    new = choose(rest, w, tol, None if adjust is None else np.asarray(adjust)[keep], roles_tie=roles_tie)
+    aside = [q for q, k in zip(ev.proposals, keep) if not k]
+    if new.line is None or any(abs(q.line.v0) < abs(new.line.v0) for q in aside):
+        return sec
+    return new

@@ -14,6 +14,12 @@ __all__ = ["SideResult", "face_hides", "not_one_profile", "one_profile", "top_pl
 
 @dataclass(frozen=True)
 class SideResult:
+    """One side measured on one explanation, or why not: ``reason`` (None when measured); ``beta``
+    (a, b) of the inner top edge's line ``v = a + b·u`` in the side's band (mm; u, v table mm along
+    and across the side) and its 2×2 covariance ``cov``; the fit's ``stats``; whether the fit reached
+    each end (``seen_ends``); ``points_px`` (N, 2), edge points in the image (px, OpenCV convention);
+    ``notes`` for the report; ``diag``, the side's diagnostics (its fits, edges used, height)."""
+
     reason: str | None
     beta: np.ndarray | None = None  # (a, b) of v = a + b·u on the band of the inner top edge
     cov: np.ndarray | None = None
@@ -71,9 +77,9 @@ def one_profile(res: SideResult) -> bool:
 
 
 def not_one_profile(res: SideResult) -> str | None:
-    """Why an explanation's edges cannot be one profile's (refused by :func:`_height_mismatch`; two top
+    """Why an explanation's edges cannot be one profile's (refused by :func:`formcheck.detect.side._height_mismatch`; two top
     edges farther from the width than twice what one profile's may be, the outer one also when found
-    only in the wide window, :func:`_outer_off`; or of the other sign than a forced polarity), or
+    only in the wide window, :func:`formcheck.detect.side._outer_off`; or of the other sign than a forced polarity), or
     None. (The foot and outer edge's own check, at once the limit, is a fine one: here it counts at
     twice the limit too.)"""
     dg = res.diag or {}

@@ -48,6 +48,7 @@ from . import width as _width
 from .bands import contour_bands, face_geometry, sample_side, side_grid
 from .coarse import gather
 from .crosssection import choose_all
+from .foreign import foreign_edges
 from .params import GuidedParams, parse_params
 from .result import ContourMeasurement, Detection, SideStats
 from .side import measure_side
@@ -262,13 +263,33 @@ def _coarse_stage(img: FineImage, plan: GuidedPlan, p: GuidedParams, diag: dict)
     # the box-outs, of the same profile stock (docs/detector.md), chosen with the outline's width: only
     # the widths that count as it are scored
     rest = {c.id: evidence_of(c.id, None if width is None else (width, tol)) for c in design.contours if c.is_opening}
-    sections.update(choose_all(rest, pairs, width, tol, kw))
+    sections.update(choose_all(rest, pairs, width, tol, kw, _outline_edges(img, plan, sections["outline"], width)))
     diag["profile_width_fine"] = (
         None if fine_width is None else {"width_mm": fine_width[0], "std_mm": fine_width[1], "sides": fine_width[2]}
     )
     if fine_width is None and width_design:
         fine_width = (float(width_design), 0.2, 1)  # as designed: a rolled profile's width to a few tenths
     return _Coarse(img, bands_of, faces, z_of, sections, fine_width)
+
+
+def _outline_edges(img: FineImage, plan: GuidedPlan, outline: list, width) -> dict:
+    """Where the outline's chosen edges appear in each box-out side's band
+    (:func:`formcheck.detect.foreign.foreign_edges`): by opening id, per side, ``(edges, length)``."""
+    names = plan.design.outline.side_names
+    amb = plan.params.ambiguity
+    z, faces = plan.z["outline"], plan.faces["outline"]
+    # an outline side in doubt says nothing of where its edges are
+    src = [
+        (f"the outline's {names[k]} side", b, sec.line, z, faces[k][0] is not None, width)
+        for k, (b, sec) in enumerate(zip(plan.bands["outline"], outline))
+        if sec.line is not None and sec.ambiguous is None and sec.runner_up < amb * sec.score
+    ]
+    C = img.camera.centre_table_mm
+    return {
+        c.id: [(foreign_edges(b, plan.z[c.id], src, C, 0.5 * b.length), b.length) for b in plan.bands[c.id]]
+        for c in plan.design.contours
+        if c.is_opening
+    }
 
 
 def _evidence(img: FineImage, grids: list, faces: list, gsd: float, p, kw: dict, near):

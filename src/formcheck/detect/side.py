@@ -153,7 +153,7 @@ def _by_fine_fits(
             return SideResult(refused, diag={**dd, "other_polarity": True})
         return _measure_section(img, band, s, face, z, gsd, gsd_foot, width, p, dd)
 
-    mine = measured(replace(sec, ambiguous=None, runner_up=0.0), dict(d))
+    mine = kept if kept is not None else measured(replace(sec, ambiguous=None, runner_up=0.0), dict(d))
     other = measured(replace(alt, runner_up=0.0), {})
     apart = alt.line.v0 - sec.line.v0
     h = fine_halfwidth_mm(gsd, p)

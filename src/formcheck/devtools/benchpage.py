@@ -14,7 +14,7 @@ import numpy as np
 
 from .. import __version__
 from .protocol import table_text
-from .shapes_protocol import shapes_table_text
+from .shapes_protocol import N_SHAPE_CASES, shapes_table_text
 
 __all__ = ["render_md"]
 
@@ -182,7 +182,8 @@ def _shapes_md(shapes: dict | None) -> list:
     ]
     for kind, a in shapes.items():
         L += _table_block(
-            f"### {kind} shapes: {a['cases']} of the 40 cases ({a['elapsed_s']:.0f} s)", shapes_table_text(a["summary"])
+            f"### {kind} shapes: {a['cases']} of the {N_SHAPE_CASES} cases ({a['elapsed_s']:.0f} s)",
+            shapes_table_text(a["summary"]),
         )
     if "realistic" in shapes:
         L += [

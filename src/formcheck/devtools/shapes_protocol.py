@@ -64,6 +64,10 @@ class ShapeSpec:
         offset_mm=3.0, rotation_deg=0.6, placement_mm=20.0, placement_deg=0.3, opening_mm=4.0
     )
 
+    def __post_init__(self):
+        if self.kind not in ("ideal", "realistic"):
+            raise ValueError(f"shapes: unknown scene kind {self.kind!r} (ideal or realistic)")
+
 
 def shape_cases(n: int | None, seed: int) -> list[tuple[int, str]]:
     """``(index, shape)`` of the shapes protocol: all :data:`N_SHAPE_CASES`, or ``n`` of them drawn
@@ -160,8 +164,6 @@ def run_shape_case(spec: ShapeSpec, index: int, shape: str) -> list[dict]:
     cam = default_camera(pallet, image_size=spec.image_size, height_mm=spec.camera_height_mm)
     seed = spec.seed * 100003 + index
     devs = random_deviations(pallet, np.random.default_rng([seed, 10]), spec.ranges)
-    if spec.kind not in ("ideal", "realistic"):
-        raise ValueError(f"shapes: unknown scene kind {spec.kind!r} (ideal or realistic)")
     sc = generate_pallet(pallet, cam, devs, SceneOptions(kind=spec.kind, seed=seed))
     detect = get_detector("guided")
     dets = {e.panel_id: detect(sc.image, cam, e) for e in pallet.elements}
