@@ -53,6 +53,15 @@ def _table_block(title: str, table: str, intro: str | None = None) -> list:
     return [title, "", *([intro, ""] if intro else []), "```", table, "```", ""]
 
 
+def _tables_md(heading: str, intro: str, runs: dict, table) -> list:
+    """A section: its heading and intro, then one titled table per run (title -> run, whose
+    ``summary`` ``table`` renders)."""
+    L = [heading, "", intro, ""]
+    for title, a in runs.items():
+        L += _table_block(title, table(a["summary"]))
+    return L
+
+
 def _speed_md(sp: dict) -> list:
     L = [
         "# Benchmarks",
@@ -123,21 +132,16 @@ def _startup_md(su: dict) -> list:
 
 
 def _accuracy_md(acc: dict) -> list:
-    L = [
+    L = _tables_md(
         "## Accuracy on generated scenes",
-        "",
         "Errors of the measured deviations against the generator's truth, on the paper's protocol "
         "(7 values each of left/right side orientation -1.5..1.5°, width and height deviation -15..15 mm), "
         "5 MP camera 4.5 m above the table (about 1.5 mm per pixel), each detector beside the paper's Table 1. "
         "`(measured/cases)`: scenes where the detector produced a measurement. `within U`: fraction of "
         "the errors no larger than the reported expanded uncertainty U (k = 2; about 95 % expected).",
-        "",
-    ]
-    for scene, a in acc.items():
-        L += _table_block(
-            f"### {scene} scenes: random subset of {a['cases']} cases ({a['elapsed_s']:.0f} s)",
-            table_text(a["summary"]),
-        )
+        {f"### {k} scenes: random subset of {a['cases']} cases ({a['elapsed_s']:.0f} s)": a for k, a in acc.items()},
+        table_text,
+    )
     L += [
         "### Reading the numbers",
         "",
@@ -171,20 +175,18 @@ def _accuracy_md(acc: dict) -> list:
 def _shapes_md(shapes: dict | None) -> list:
     if not shapes:
         return []
-    L = [
+    L = _tables_md(
         "## Accuracy on generated shapes (issue 10)",
-        "",
         "`formcheck validate --scene shapes` (and `shapes-realistic`): an L-shaped wall with a door and a round "
         "opening, a wall with a notch, a cut corner and a window, a slab with two round openings, and the three "
         "on one pallet, with random deviations; every side, extent, opening and circle against the truth, with "
         "the guided detector. The targets (MAE) are issue 10's, for ideal scenes.",
-        "",
-    ]
-    for kind, a in shapes.items():
-        L += _table_block(
-            f"### {kind} shapes: {a['cases']} of the {N_SHAPE_CASES} cases ({a['elapsed_s']:.0f} s)",
-            shapes_table_text(a["summary"]),
-        )
+        {
+            f"### {k} shapes: {a['cases']} of the {N_SHAPE_CASES} cases ({a['elapsed_s']:.0f} s)": a
+            for k, a in shapes.items()
+        },
+        shapes_table_text,
+    )
     if "realistic" in shapes:
         L += [
             "Not yet right (issues 7 and 10): on the realistic shapes some straight sides stand on another edge, "
