@@ -14,6 +14,7 @@ from formcheck.devtools.shapes_protocol import (
     N_SHAPE_CASES,
     SHAPE_TARGETS,
     SHAPES,
+    WRONG_EDGE_MM,
     ShapeSpec,
     _group,
     run_shape_case,
@@ -243,3 +244,34 @@ def test_validate_scene_shapes_takes_the_guided_detector_only(tmp_path):
         "(see 'formcheck validate --help')\n"
     )
     assert not (tmp_path / "v").exists()
+
+
+REALISTIC = ShapeSpec(kind="realistic")
+
+
+def test_realistic_shapes_give_no_false_pass():
+    """Three elements on one pallet, rendered realistic, all built out of tolerance: none passes
+    (on this case, today, a side stands 2.2 mm off its truth with U 0.9 mm; no element passes)."""
+    rows = run_shape_case(REALISTIC, 0, "pallet")
+    verdicts = [r for r in rows if r["field"] == "verdict"]
+    assert len(verdicts) == 3 and not any(r["truth_in_tolerance"] for r in verdicts)
+    assert all(r["verdict"] != "pass" for r in verdicts), verdicts
+    assert {r["scene_kind"] for r in rows} == {"realistic"}
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason=(
+        "issues 7 and 10: a wrong edge with a small U on our own realistic renderer (validate --scene "
+        "shapes-realistic, case 3, the L-shaped wall): its side s1 shows one strong edge, the profile's outer "
+        "top edge, and is measured on it as the inner one, 60 mm (a profile width) off with U 0.14 mm. "
+        "The explanation 'a profile set a width inward' is hidden by a faint line at another angle "
+        "(coarse.with_outer_proposals compares lines at the side's middle only); comparing them along the "
+        "side makes this side inconclusive but lets other wrong explanations win elsewhere (the note of "
+        "2026-12-16)"
+    ),
+)
+def test_a_realistic_l_wall_side_is_not_measured_a_profile_width_off():
+    rows = run_shape_case(REALISTIC, 3, "l_wall")
+    off = [r for r in rows if r["group"] == "side offset" and r["measured"] and abs(r["error"]) > WRONG_EDGE_MM]
+    assert not off, [(r["field"], round(r["error"], 2), round(r["U"], 2)) for r in off]
