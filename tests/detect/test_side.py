@@ -336,3 +336,28 @@ def test_a_side_in_doubt_is_refused_only_where_the_other_explanation_is_a_profil
         assert r.reason is None and r.diag is not None and "-75 mm away, is refused" in r.diag["decided_by"]
     else:
         assert r.reason is not None and "not found by the fine fit" in r.reason, r.reason
+
+
+@pytest.mark.parametrize("confirmed, measured", [(False, False), (True, True)])
+def test_a_side_carried_by_its_outer_edge_alone_needs_a_confirmed_width(monkeypatch, confirmed, measured):
+    """Its inner top edge has no clean fit, its outer one does: the side stands a width inside it. A
+    width the fine fits did not confirm (two sides that disagree by more than a profile's tolerance)
+    may be off by millimetres, or be another pair of edges: the side is then not measured, with the
+    reason; with a confirmed width it is."""
+    outer = {**_fit(61.0, 1e-4), "n": 380, "rms": 0.05, "off_line": None, "inliers": np.arange(400)}
+    monkeypatch.setattr(side, "_fit_roles", lambda *a: {"outer": Fit(U, U, outer, -200.0, 1.5)})
+    monkeypatch.setattr(side, "local_effects", lambda cov, *a: (cov, []))
+
+    class _Cam:
+        def project(self, pts):
+            return np.zeros((len(pts), 2))
+
+    img = type("Img", (), {"camera": _Cam()})()
+    sec = Section(Line(1.0, 0.0, 1500.0), {"outer": -0.8}, {"outer": -1}, score=1.0, width_mm=60.0)
+    band = Band(np.zeros(2), np.array([1.0, 0.0]), np.array([0.0, -1.0]), 3000.0)
+    width = (60.0, 1.2, 2, confirmed)
+    r = side.measure_side(img, band, sec, (None, None), -200.0, 1.5, 1.5, width, GuidedParams())
+    if measured:
+        assert r.reason is None and r.diag["edges_used"] == ["outer top edge"] and r.beta[0] == pytest.approx(1.0)
+    else:
+        assert r.reason is not None and "learned (60.0 mm) but not confirmed by the fine fits" in r.reason, r.reason

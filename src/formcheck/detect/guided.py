@@ -201,7 +201,8 @@ def detect(gray: np.ndarray, camera: Camera, design: Design, plan: GuidedPlan | 
 @dataclass(frozen=True)
 class _Coarse:
     """What the coarse stage found, by contour id: bands, faces (parallax, width px), planes z (mm),
-    the chosen sections; and the profile width measured finely (mm, std mm, sides) or None."""
+    the chosen sections; and the profile width measured finely (mm, std mm, sides, whether the design
+    states it or the fine fits confirmed it) or None."""
 
     img: FineImage
     bands: dict
@@ -235,11 +236,12 @@ def _coarse_stage(img: FineImage, plan: GuidedPlan, p: GuidedParams, diag: dict)
     width, width_src, tol = (float(width_design), "design", 2.0) if width_design else (None, None, 3.0)
     pairs = {c.id: opposite_sides(c.corners_mm) for c in design.contours}
     learned = fine_width = None
+    confirmed = bool(width_design)  # a width the design states, or one the fine fits confirmed
     if width is None:
         got = _width.learn_width(
             img, evidence["outline"], bands_of["outline"], pairs["outline"], z_of["outline"], gsd, tol, kw, p
         )
-        width, learned, fine_width = got.width, got.sections, got.fine
+        width, learned, fine_width, confirmed = got.width, got.sections, got.fine, got.confirmed
         width_src = (
             None
             if width is None
@@ -269,6 +271,8 @@ def _coarse_stage(img: FineImage, plan: GuidedPlan, p: GuidedParams, diag: dict)
     )
     if fine_width is None and width_design:
         fine_width = (float(width_design), 0.2, 1)  # as designed: a rolled profile's width to a few tenths
+    if fine_width is not None:
+        fine_width = (*fine_width[:3], confirmed)
     return _Coarse(img, bands_of, faces, z_of, sections, fine_width)
 
 

@@ -48,7 +48,9 @@ def measure_side(
     gsd, gsd_foot : float
         mm per pixel on that plane and on the table.
     width : tuple or None
-        ``(width_mm, std_mm, n_sides)`` of the profile, measured finely, or None.
+        ``(width_mm, std_mm, n_sides, confirmed)`` of the profile, measured finely, or None;
+        ``confirmed``: stated by the design or confirmed by the fine fits (a side carried by its
+        outer top edge alone needs it).
     p : GuidedParams
 
     Returns
@@ -220,6 +222,12 @@ def _measure_section(img, band, sec: Section, face, z, gsd, gsd_foot, width, p: 
         )
     f = fits[role]
     beta, cov, fit, used = combine(role, f.fit, clean, width, um)
+    if used == ["outer"] and width is not None and len(width) > 3 and not width[3]:
+        return SideResult(
+            "only its outer top edge was measured, and the profile width that puts the inner one beside it was "
+            f"learned ({width[0]:.1f} mm) but not confirmed by the fine fits; not measured",
+            diag=d,
+        )
     cov = lone_check(beta, cov, used, fits, width, um, p)
     d["edges_used"] = [ROLE_NAMES[r] for r in used]
     d["polarity"] = "rising" if sec.polarity[role] > 0 else "falling"
