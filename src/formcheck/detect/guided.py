@@ -178,24 +178,27 @@ def detect(gray: np.ndarray, camera: Camera, design: Design, plan: GuidedPlan | 
             f"±{p.coarse_search_mm:g} mm of the design position",
             diagnostics=diag,
         )
-    if design.circles:
-        # lazy: the circle stage brings SciPy's optimize and ndimage (about 0.3 s to import), which a
-        # design without round openings, and the CLI's start-up, do not need
-        from .circle import measure_circle
-    for circ in design.circles:  # round openings: centre and diameter on the plane of their own top edge
-        zc = edge_height_mm(design, circ)
-        contours[circ.id] = measure_circle(
-            cs.img,
-            circ,
-            zc,
-            camera.gsd_mm([*circ.center_mm, zc]),
-            p,
-            others=tuple(o for o in design.circles if o is not circ),
-        )
+    contours.update(_measure_circles(cs.img, design, p))
     pols = {sd.get("polarity") for sd in diag["sides"].get("outline", {}).values()} - {None}
     diag["polarity"] = pols.pop() if len(pols) == 1 else ("mixed" if pols else None)
     diag["timings_s"] = {"coarse search": t_coarse - t_start, "fine measurement + fits": time.perf_counter() - t_coarse}
     return Detection("guided", contours, diagnostics=diag)
+
+
+def _measure_circles(img: FineImage, design: Design, p: GuidedParams) -> dict:
+    """The round openings, by id: centre and diameter on the plane of their own top edge."""
+    if not design.circles:
+        return {}
+    # lazy: the circle stage brings SciPy's optimize and ndimage (about 0.3 s to import), which a
+    # design without round openings, and the CLI's start-up, do not need
+    from .circle import measure_circle
+
+    out = {}
+    for circ in design.circles:
+        zc = edge_height_mm(design, circ)
+        others = tuple(o for o in design.circles if o is not circ)
+        out[circ.id] = measure_circle(img, circ, zc, img.camera.gsd_mm([*circ.center_mm, zc]), p, others=others)
+    return out
 
 
 @dataclass(frozen=True)
