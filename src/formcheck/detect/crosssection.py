@@ -285,11 +285,11 @@ def _apart(ev: SideEvidence, w, tol: float, adjust, roles_tie: bool, foreign) ->
         why = f"its edge stands where {hit.what} appears, and cannot be told from it"
         return replace(sec, ambiguous=why, alternative=None)
     keep = [h is None for h in set_aside([q.line for q in ev.proposals], edges, length, tol_mm)]
-    if all(keep):
+    aside = [q for q, k in zip(ev.proposals, keep) if not k]
+    if not aside:
         return sec
     rest = replace(ev, proposals=[q for q, k in zip(ev.proposals, keep) if k])
     new = choose(rest, w, tol, None if adjust is None else np.asarray(adjust)[keep], roles_tie=roles_tie)
-    aside = [q for q, k in zip(ev.proposals, keep) if not k]
     if new.line is None or any(abs(q.line.v0) < abs(new.line.v0) for q in aside):
         return sec
     return new
