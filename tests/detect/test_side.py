@@ -212,6 +212,59 @@ def test_an_explanation_whose_inner_face_would_hide_the_others_edge_is_refused(
 
 
 @pytest.mark.parametrize(
+    "far_diag, near_foot, measured_on",
+    [
+        # the far one's own top edges disagree (a highlight beside its outer one), but its top edge and
+        # foot make a face of the design's height
+        ({"height": {"height_mm": 203.0}, "width_gap": (4.2, 1.3)}, True, 75.0),
+        ({"height": {"height_mm": 203.0}}, True, 75.0),
+        # its top edges disagree and nothing else makes it a profile: it refutes itself, and the near
+        # one, whose edges make one profile, is measured
+        ({"width_gap": (4.2, 1.3)}, True, 0.0),
+        # the near one's own top edge and foot make a face: that face is there, the far one's foot is
+        # something on it
+        ({"height": {"height_mm": 203.0}}, False, None),
+    ],
+)
+def test_an_explanation_whose_inner_face_would_hide_the_others_foot_is_refused(
+    monkeypatch, far_diag, near_foot, measured_on
+):
+    """A profile one width inward of the true one (near, at 0), carried by the true inner top edge
+    (far, at +75) taken for its outer one and a line on the table taken for its foot: its edges agree
+    as one profile's, but its inner face, seen from -85 to +15 mm on the top plane (a parallax of
+    100 mm), would hide the true profile's foot, seen there at +75.5 - 100 mm, cleanly."""
+    near_fits = {
+        "outer": {"rms_mm": 0.3, "n": 100, "v_mid_mm": 15.0},
+        "foot": {"rms_mm": 0.4, "n": 100, "v_mid_mm": 16.0},
+    }
+    far_fits = {"top": {"rms_mm": 0.3, "n": 100, "v_mid_mm": 75.0}, "foot": {"rms_mm": 0.6, "n": 100, "v_mid_mm": 75.5}}
+    near = _res(fits=near_fits, edges_used=["outer top edge"], width_gap=(1.0, 1.35))
+    if not near_foot:  # its foot at +16 - 100 mm, within the far one's face: its top edge, at 15, is
+        near = _res(
+            fits={**near_fits, "top": {"rms_mm": 0.3, "n": 100, "v_mid_mm": 15.0}},
+            edges_used=["inner top edge", "outer top edge"],
+            height={"height_mm": 200.0},
+        )
+    far = _res(fits=far_fits, edges_used=["inner top edge"], **far_diag)
+    got = {0.0: near, 75.0: far}
+    monkeypatch.setattr(side, "_measure_section", lambda img, band, sec, *a: got[sec.line.v0])
+    band = Band(np.zeros(2), np.array([1.0, 0.0]), np.array([0.0, -1.0]), 3000.0)
+    r = side.measure_side(None, band, _ambiguous(), (-100.0, 30.0), -200.0, 1.0, 1.0, (60.0, 0.2, 4), GuidedParams())
+    if measured_on is None:
+        assert r.reason is not None and r.reason.startswith("ambiguous"), r.reason
+    else:
+        assert r.reason is None and r.diag is not None and r is not got[measured_on]
+        if measured_on == 0.0:
+            assert "+75 mm away, is refused: its edges stand +4.2 mm off" in r.diag["decided_by"]
+        else:
+            assert (
+                "-75 mm away, is refused: its inner face, which would be seen from -85.0 to +15.0 mm"
+                in r.diag["decided_by"]
+            )
+            assert "would hide the other's inner foot measured at -24.5 mm" in r.diag["decided_by"]
+
+
+@pytest.mark.parametrize(
     "forced, far, measured_on",
     [("auto", NOT_WIDTH, 0.0), ("rising", NOT_WIDTH, 0.0), ("falling", NOT_WIDTH, None), ("falling", ONE_FACE, 75.0)],
 )
@@ -361,3 +414,35 @@ def test_a_side_carried_by_its_outer_edge_alone_needs_a_confirmed_width(monkeypa
         assert r.reason is None and r.diag["edges_used"] == ["outer top edge"] and r.beta[0] == pytest.approx(1.0)
     else:
         assert r.reason is not None and "learned (60.0 mm) but not confirmed by the fine fits" in r.reason, r.reason
+
+
+@pytest.mark.parametrize("d_mm, face, measured", [(0.5, False, True), (6.0, False, False), (6.0, True, True)])
+def test_top_edges_that_are_not_one_profiles_need_a_face_to_be_measured(monkeypatch, d_mm, face, measured):
+    """Its inner and outer top edges both fit cleanly, ``d_mm`` off the profile's width. Within twice
+    what one profile's two edges may disagree, the side is measured on both (their disagreement
+    widens its uncertainty); beyond it, one of them is another edge, and the side is measured only
+    where its top edge and foot make a face of the design's height (the outer "edge" is then
+    something on the top face, a highlight), else not at all, with the reason."""
+    fit = {**_fit(1.0, 1e-4), "n": 380, "rms": 0.05, "off_line": None, "inliers": np.arange(400)}
+    outer = {**_fit(61.0 + d_mm, 1e-4), "n": 380, "rms": 0.05, "off_line": None, "inliers": np.arange(400)}
+    fits = {"top": Fit(U, U, fit, -200.0, 1.5), "outer": Fit(U, U, outer, -200.0, 1.5)}
+    monkeypatch.setattr(side, "_fit_roles", lambda *a: fits)
+    monkeypatch.setattr(side, "local_effects", lambda cov, *a: (cov, []))
+    hgt = {"height_mm": 200.0, "std_mm": 0.5, "std_fit_mm": 0.5} if face else None
+    monkeypatch.setattr(side, "_height", lambda *a: hgt)
+
+    class _Cam:
+        def project(self, pts):
+            return np.zeros((len(pts), 2))
+
+    img = type("Img", (), {"camera": _Cam()})()
+    sec = Section(
+        Line(1.0, 0.0, 1500.0), {"top": 0.9, "outer": -0.8}, {"top": 1, "outer": -1}, score=1.5, width_mm=60.0
+    )
+    band = Band(np.zeros(2), np.array([1.0, 0.0]), np.array([0.0, -1.0]), 3000.0)
+    r = side.measure_side(img, band, sec, (None, None), -200.0, 1.5, 1.5, (60.0, 0.2, 4, True), GuidedParams())
+    if measured:
+        assert r.reason is None and r.diag["edges_used"] == ["inner top edge", "outer top edge"], r.reason
+    else:
+        assert r.reason is not None and "no foot confirms the inner one" in r.reason, r.reason
+        assert "-6.0 mm off the profile's width" in r.reason  # the top edge less (the outer one less the width)

@@ -275,3 +275,37 @@ def test_a_realistic_l_wall_side_is_not_measured_a_profile_width_off():
     rows = run_shape_case(REALISTIC, 3, "l_wall")
     off = [r for r in rows if r["group"] == "side offset" and r["measured"] and abs(r["error"]) > WRONG_EDGE_MM]
     assert not off, [(r["field"], round(r["error"], 2), round(r["U"], 2)) for r in off]
+
+
+def _wrong_edges(rows, element=None):
+    return [
+        (r["element"], r["field"], round(r["error"], 2), round(r["U"], 2))
+        for r in rows
+        if r["group"] == "side offset"
+        and r["measured"]
+        and abs(r["error"]) > WRONG_EDGE_MM
+        and element in (None, r["element"])
+    ]
+
+
+def test_a_realistic_side_whose_rival_would_hide_its_foot_is_measured_on_its_own_edges():
+    """Case 5 of the realistic pallet: the L-wall's side 5 has two explanations, the true one (its
+    top edge and foot make a face; a highlight stands 4 mm inside its outer top edge) and one a
+    profile width inward, whose edges agree as one profile's but whose inner face would hide the
+    true foot. It was measured 60 mm inward with U 0.65 mm; it is measured right."""
+    rows = run_shape_case(REALISTIC, 5, "pallet")
+    side5 = next(r for r in rows if r["element"] == "W1" and r["field"] == "offset_5")
+    assert side5["measured"] and abs(side5["error"]) <= side5["U"], side5
+    assert not _wrong_edges(rows, "W1")
+
+
+def test_a_realistic_side_whose_top_edges_are_not_one_profiles_is_not_measured():
+    """Case 2 of the realistic L-wall: a side measured on the profile's outer top edge as its inner
+    one (60 mm off, U 0.55 mm), its "outer edge" 2.4 mm off the width and no foot. Not measured;
+    no side of the element on another edge."""
+    rows = run_shape_case(REALISTIC, 2, "l_wall")
+    side5 = next(r for r in rows if r["field"] == "offset_5")
+    assert not side5["measured"]
+    assert not _wrong_edges(rows)
+    verdict = next(r for r in rows if r["field"] == "verdict")
+    assert verdict["verdict"] == "inconclusive"

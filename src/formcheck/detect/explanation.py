@@ -30,14 +30,19 @@ class SideResult:
     diag: dict | None = None
 
 
-def top_plane_edges(res: SideResult, width) -> dict:
+def top_plane_edges(res: SideResult, width, parallax_mm: float | None = None) -> dict:
     """Where the edges that carried a measured explanation lie on the top plane at the side's middle
     (mm, the band's v), by role: its inner top edge, and its outer top edge as fitted (the
-    diagnostics give it less the width)."""
+    diagnostics give it less the width); with ``parallax_mm`` (the inner face's, where it is in
+    view), also its inner foot where it was fitted cleanly, where its line on the table is seen on
+    the top plane (the parallax before it)."""
     dg = res.diag or {}
     fits, used = dg.get("fits", {}), dg.get("edges_used") or []
     shift = {"top": 0.0, "outer": np.nan if width is None else width[0]}
-    return {r: fits[r]["v_mid_mm"] + shift[r] for r in shift if ROLE_NAMES[r] in used and r in fits}
+    out = {r: fits[r]["v_mid_mm"] + shift[r] for r in shift if ROLE_NAMES[r] in used and r in fits}
+    if parallax_mm is not None and "foot" in fits and "foot" not in (dg.get("not_found_finely") or []):
+        out["foot"] = fits["foot"]["v_mid_mm"] - abs(parallax_mm)
+    return out
 
 
 def face_hides(res: SideResult, rival: SideResult, face, width, h: float) -> str | None:
@@ -59,7 +64,7 @@ def face_hides(res: SideResult, rival: SideResult, face, width, h: float) -> str
         return None
     v_top = fits[carried[0]]["v_mid_mm"]  # the inner top edge, where its edges put it
     lo, hi = v_top - abs(face[0]) + h, v_top - h
-    for r, v in top_plane_edges(rival, width).items():
+    for r, v in top_plane_edges(rival, width, face[0]).items():
         if lo < v < hi:
             return (
                 f"its inner face, which would be seen from {v_top - abs(face[0]):+.1f} to {v_top:+.1f} mm, would hide "

@@ -139,13 +139,12 @@ def _by_fine_fits(
     The coarse windows reach millimetres either way, so another structure (the pallet's fixed steel
     edge with the gap before it) can pass there for the profile's cross-section. The fine fits can
     tell: the top edge and the foot of one profile make a face of the design's height, and its two
-    top edges stand the profile's width apart. The side is measured on one explanation when its
-    edges make one profile (:func:`one_profile`) and the other's clearly do not
-    (:func:`not_one_profile`), or when it is measured cleanly, its own edges do not refute it, the
-    other's do not make one profile, and the other's inner face would hide one of them
-    (:func:`face_hides`); else it stays ambiguous. ``kept``: the side's own measurement, kept
-    unless the other explanation's edges make one profile and its own do not (a side whose credited
-    edges were not all found finely, :func:`_unconfirmed`)."""
+    top edges stand the profile's width apart. The side is measured on one explanation when the
+    other's inner face would hide one of its edges and its own hides none of the other's
+    (:func:`_hidden_by`), else when its edges make one profile (:func:`one_profile`) and the
+    other's clearly do not (:func:`not_one_profile`); else it stays ambiguous. ``kept``: the side's
+    own measurement, kept unless the other explanation's edges make one profile and its own do not
+    (a side whose credited edges were not all found finely, :func:`_unconfirmed`)."""
     if alt.line is None or sec.line is None:  # a bug: choose() gives an alternative only to a line
         raise RuntimeError("_by_fine_fits: an explanation without its line")
 
@@ -159,16 +158,32 @@ def _by_fine_fits(
     other = measured(replace(alt, runner_up=0.0), {})
     apart = alt.line.v0 - sec.line.v0
     h = fine_halfwidth_mm(gsd, p)
-    for a, b, dv in ((mine, other, apart), (other, mine, -apart)):
-        no = not_one_profile(b) if one_profile(a) else None
-        if no is None and a.reason is None and not_one_profile(a) is None and not one_profile(b):
-            no = face_hides(b, a, face, width, h)  # a clean one, not refuted by itself, against no profile
+    pairs = ((mine, other, apart), (other, mine, -apart))
+    hid = [_hidden_by(b, a, face, width, h) for a, b, _ in pairs]  # b's face would hide a's edge
+    nos = [hid[i] if hid[1 - i] is None else None for i in (0, 1)]  # first, where it holds one way only
+    nos += [not_one_profile(b) if one_profile(a) else None for a, b, _ in pairs]
+    for (a, _, dv), no in zip(pairs + pairs, nos):
         if no is not None:
             note = f"two explanations at first; the other one, {dv:+.0f} mm away, is refused: {no}"
             return replace(a, notes=a.notes + (note,), diag={**(a.diag or {}), "decided_by": note})
     if kept is not None and not (one_profile(other) and not one_profile(mine)):
         return kept
     return SideResult(why, diag=d)
+
+
+def _hidden_by(res: SideResult, rival: SideResult, face, width, h: float) -> str | None:
+    """Why ``res`` cannot be the profile's: its inner face would hide a clean edge ``rival`` was
+    measured on (:func:`face_hides`), or None.
+
+    Only where ``res``'s own top edge and foot do not make a face of the design's height (then that
+    face is there, and the rival's edge is something on it), and ``rival`` is measured and either
+    makes one profile itself or, not refuted by its own edges, stands against an explanation that
+    makes none."""
+    if rival.reason is not None or "height" in (res.diag or {}):
+        return None
+    if not one_profile(rival) and (not_one_profile(rival) is not None or one_profile(res)):
+        return None
+    return face_hides(res, rival, face, width, h)
 
 
 def _measure_section(img, band, sec: Section, face, z, gsd, gsd_foot, width, p: GuidedParams, d: dict) -> SideResult:
@@ -210,7 +225,7 @@ def _measure_section(img, band, sec: Section, face, z, gsd, gsd_foot, width, p: 
     if why is not None:
         d["not_one_face"] = True
         return SideResult(why, diag=d)
-    why = _disagreement(clean, gap)
+    why = _disagreement(clean, gap, hgt)
     if why is not None:
         return SideResult(why, diag=d)
     role = next(r for r in ("top", "outer", "foot") if r in clean)  # the foot, among magnets and grime, last
@@ -343,12 +358,25 @@ def _height_mismatch(hgt: dict | None, z) -> str | None:
     return None
 
 
-def _disagreement(clean: dict, gap: tuple | None) -> str | None:
-    """Without a clean top edge, why the foot and the outer edge (less the width) cannot be the one
-    profile's (``gap``: the foot's stand from it and its limit, :func:`width_gap`), or None."""
-    if "top" not in clean and "foot" in clean and gap is not None and abs(gap[0]) > gap[1]:
+def _disagreement(clean: dict, gap: tuple | None, hgt: dict | None) -> str | None:
+    """Why the clean edges cannot be one profile's, or None (``gap``: the top edge's, else the
+    foot's, stand from the outer edge less the width, and its limit, :func:`width_gap`).
+
+    Without a clean top edge, the foot and the outer edge must agree within the limit. The two top
+    edges may disagree by up to twice that (residue, a worn or rounded edge: their disagreement
+    widens the side's uncertainty), farther only where the top edge and the foot make a face of the
+    design's height (then the outer "edge" is something beside it on the top, a highlight)."""
+    if gap is None:
+        return None
+    if "top" not in clean and "foot" in clean and abs(gap[0]) > gap[1]:
         return (
             f"its inner top edge has no clean contrast, and its inner foot and outer edge disagree "
             f"by {gap[0]:+.1f} mm: not measured on either"
+        )
+    if "top" in clean and hgt is None and abs(gap[0]) > 2.0 * gap[1]:
+        return (
+            f"its inner and outer top edges stand {gap[0]:+.1f} mm off the profile's width from each other "
+            f"(limit ±{2 * gap[1]:.1f} mm), and no foot confirms the inner one: one of them is another edge; "
+            "not measured"
         )
     return None
