@@ -416,33 +416,40 @@ def test_a_side_carried_by_its_outer_edge_alone_needs_a_confirmed_width(monkeypa
         assert r.reason is not None and "learned (60.0 mm) but not confirmed by the fine fits" in r.reason, r.reason
 
 
-@pytest.mark.parametrize("d_mm, face, measured", [(0.5, False, True), (6.0, False, False), (6.0, True, True)])
-def test_top_edges_that_are_not_one_profiles_need_a_face_to_be_measured(monkeypatch, d_mm, face, measured):
+@pytest.mark.parametrize(
+    "d_mm, foot_mm, measured",
+    [(0.5, None, True), (6.0, None, False), (6.0, 0.3, True), (6.0, 4.0, False), (6.0, -4.0, False)],
+)
+def test_top_edges_that_are_not_one_profiles_need_their_foot_to_be_measured(monkeypatch, d_mm, foot_mm, measured):
     """Its inner and outer top edges both fit cleanly, ``d_mm`` off the profile's width. Within twice
     what one profile's two edges may disagree, the side is measured on both (their disagreement
     widens its uncertainty); beyond it, one of them is another edge, and the side is measured only
-    where its top edge and foot make a face of the design's height (the outer "edge" is then
-    something on the top face, a highlight), else not at all, with the reason."""
-    fit = {**_fit(1.0, 1e-4), "n": 380, "rms": 0.05, "off_line": None, "inliers": np.arange(400)}
-    outer = {**_fit(61.0 + d_mm, 1e-4), "n": 380, "rms": 0.05, "off_line": None, "inliers": np.arange(400)}
-    fits = {"top": Fit(U, U, fit, -200.0, 1.5), "outer": Fit(U, U, outer, -200.0, 1.5)}
+    where a clean foot stands within that of the inner top edge (``foot_mm`` from it: one vertical
+    face, and the outer "edge" is something on the top face, a highlight), else not at all, with
+    the reason."""
+    clean = {**_fit(1.0, 1e-4), "n": 380, "rms": 0.05, "off_line": None, "inliers": np.arange(400)}
+    fits = {
+        "top": Fit(U, U, clean, -200.0, 1.5),
+        "outer": Fit(U, U, {**clean, "beta": np.array([61.0 + d_mm, 1e-4])}, -200.0, 1.5),
+    }
+    if foot_mm is not None:
+        fits["foot"] = Fit(U, U, {**clean, "beta": np.array([1.0 + foot_mm, 1e-4])}, 0.0, 1.5)
     monkeypatch.setattr(side, "_fit_roles", lambda *a: fits)
     monkeypatch.setattr(side, "local_effects", lambda cov, *a: (cov, []))
-    hgt = {"height_mm": 200.0, "std_mm": 0.5, "std_fit_mm": 0.5} if face else None
-    monkeypatch.setattr(side, "_height", lambda *a: hgt)
+    monkeypatch.setattr(side, "_height", lambda *a: None)  # the face's own check is not this test's
 
     class _Cam:
         def project(self, pts):
             return np.zeros((len(pts), 2))
 
     img = type("Img", (), {"camera": _Cam()})()
-    sec = Section(
-        Line(1.0, 0.0, 1500.0), {"top": 0.9, "outer": -0.8}, {"top": 1, "outer": -1}, score=1.5, width_mm=60.0
-    )
+    contrast = {"top": 0.9, "foot": 0.9, "outer": -0.8}
+    sec = Section(Line(1.0, 0.0, 1500.0), contrast, {"top": 1, "foot": 1, "outer": -1}, score=1.5, width_mm=60.0)
     band = Band(np.zeros(2), np.array([1.0, 0.0]), np.array([0.0, -1.0]), 3000.0)
-    r = side.measure_side(img, band, sec, (None, None), -200.0, 1.5, 1.5, (60.0, 0.2, 4, True), GuidedParams())
+    r = side.measure_side(img, band, sec, (-40.0, 30.0), -200.0, 1.5, 1.5, (60.0, 0.2, 4, True), GuidedParams())
     if measured:
         assert r.reason is None and r.diag["edges_used"] == ["inner top edge", "outer top edge"], r.reason
     else:
-        assert r.reason is not None and "no foot confirms the inner one" in r.reason, r.reason
-        assert "-6.0 mm off the profile's width" in r.reason  # the top edge less (the outer one less the width)
+        assert r.reason is not None and "no foot within that of the inner one confirms it" in r.reason, r.reason
+        # the top edge less (the outer one less the width)
+        assert "-6.0 mm off the profile's width from each other (limit ±2.0 mm)" in r.reason

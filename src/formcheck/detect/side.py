@@ -225,7 +225,7 @@ def _measure_section(img, band, sec: Section, face, z, gsd, gsd_foot, width, p: 
     if why is not None:
         d["not_one_face"] = True
         return SideResult(why, diag=d)
-    why = _disagreement(clean, gap, hgt)
+    why = _disagreement(clean, gap, um)
     if why is not None:
         return SideResult(why, diag=d)
     role = next(r for r in ("top", "outer", "foot") if r in clean)  # the foot, among magnets and grime, last
@@ -358,14 +358,16 @@ def _height_mismatch(hgt: dict | None, z) -> str | None:
     return None
 
 
-def _disagreement(clean: dict, gap: tuple | None, hgt: dict | None) -> str | None:
+def _disagreement(clean: dict, gap: tuple | None, um: float) -> str | None:
     """Why the clean edges cannot be one profile's, or None (``gap``: the top edge's, else the
-    foot's, stand from the outer edge less the width, and its limit, :func:`width_gap`).
+    foot's, stand from the outer edge less the width, and its limit, :func:`width_gap`; ``um``: the
+    side's middle, mm along it).
 
     Without a clean top edge, the foot and the outer edge must agree within the limit. The two top
     edges may disagree by up to twice that (residue, a worn or rounded edge: their disagreement
-    widens the side's uncertainty), farther only where the top edge and the foot make a face of the
-    design's height (then the outer "edge" is something beside it on the top, a highlight)."""
+    widens the side's uncertainty), farther only where a clean foot stands within twice the limit
+    of the inner top edge, as the two lines of one vertical face do (then the outer "edge" is
+    something beside it on the top face, a highlight)."""
     if gap is None:
         return None
     if "top" not in clean and "foot" in clean and abs(gap[0]) > gap[1]:
@@ -373,10 +375,13 @@ def _disagreement(clean: dict, gap: tuple | None, hgt: dict | None) -> str | Non
             f"its inner top edge has no clean contrast, and its inner foot and outer edge disagree "
             f"by {gap[0]:+.1f} mm: not measured on either"
         )
-    if "top" in clean and hgt is None and abs(gap[0]) > 2.0 * gap[1]:
-        return (
-            f"its inner and outer top edges stand {gap[0]:+.1f} mm off the profile's width from each other "
-            f"(limit ±{2 * gap[1]:.1f} mm), and no foot confirms the inner one: one of them is another edge; "
-            "not measured"
-        )
-    return None
+    if "top" not in clean or abs(gap[0]) <= 2.0 * gap[1]:
+        return None
+    at = np.array([1.0, um])
+    if "foot" in clean and abs(float((clean["foot"].fit["beta"] - clean["top"].fit["beta"]) @ at)) <= 2.0 * gap[1]:
+        return None
+    return (
+        f"its inner and outer top edges stand {gap[0]:+.1f} mm off the profile's width from each other "
+        f"(limit ±{2 * gap[1]:.1f} mm), and no foot within that of the inner one confirms it: one of them "
+        "is another edge; not measured"
+    )
