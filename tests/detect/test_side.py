@@ -211,41 +211,52 @@ def test_an_explanation_whose_inner_face_would_hide_the_others_edge_is_refused(
         assert "would hide the other's outer top edge measured at +60.0 mm" in r.diag["decided_by"]
 
 
+FAR_FITS = {"top": {"rms_mm": 0.3, "n": 100, "v_mid_mm": 75.0}, "foot": {"rms_mm": 0.6, "n": 100, "v_mid_mm": 75.5}}
+OUTER_15 = {"outer": {"rms_mm": 0.3, "n": 100, "v_mid_mm": 15.0}}  # the outer top edge at +75, less the width
+TOP = ["inner top edge"]
+NEAR_FOOT = {"foot": {"rms_mm": 0.4, "n": 100, "v_mid_mm": 16.0}}  # its "foot" on the table, seen at -84
+
+
 @pytest.mark.parametrize(
-    "far_diag, near_foot, measured_on",
+    "near, far, measured_on",
     [
-        # the far one's own top edges disagree (a highlight beside its outer one), but its top edge and
-        # foot make a face of the design's height
-        ({"height": {"height_mm": 203.0}, "width_gap": (4.2, 1.3)}, True, 75.0),
-        ({"height": {"height_mm": 203.0}}, True, 75.0),
-        # its top edges disagree and nothing else makes it a profile: it refutes itself, and the near
-        # one, whose edges make one profile, is measured
-        ({"width_gap": (4.2, 1.3)}, True, 0.0),
-        # the near one's own top edge and foot make a face: that face is there, the far one's foot is
-        # something on it
-        ({"height": {"height_mm": 203.0}}, False, None),
+        # the far one's top edge and foot make a face: its foot, seen at +75.5 - 100 mm, lies inside
+        # the face the near one (carried by its outer edge alone, no profile) would show, -85 to +15
+        (_res(fits=OUTER_15, edges_used=["outer top edge"]), _res(fits=FAR_FITS, edges_used=TOP, height={}), 75.0),
+        # ... also with a highlight beside its outer top edge: its foot confirms its inner one
+        (
+            _res(fits=OUTER_15, edges_used=["outer top edge"]),
+            _res(fits=FAR_FITS, edges_used=TOP, height={}, width_gap=(4.2, 1.3)),
+            75.0,
+        ),
+        # a foot that makes no profile with its top edge (no face of the design's height) says nothing
+        (_res(fits=OUTER_15, edges_used=["outer top edge"]), _res(fits=FAR_FITS), None),
+        # its top edges disagree and no foot stands by them: it refutes itself
+        (
+            _res(fits=OUTER_15, edges_used=["outer top edge"]),
+            _res(fits={"top": FAR_FITS["top"]}, edges_used=TOP, width_gap=(4.2, 1.3)),
+            None,
+        ),
+        # the near one makes one profile (its foot and outer edge agree): a line on a true face can
+        # stand where the far one puts its foot, so the face argument does not outweigh it
+        (
+            _res(fits={**OUTER_15, **NEAR_FOOT}, edges_used=["outer top edge"], width_gap=(1.0, 1.35)),
+            _res(fits=FAR_FITS, edges_used=TOP, height={}),
+            None,
+        ),
+        # each face would hide the other's edge (the near one's top edge, at +30, lies in the far one's)
+        (
+            _res(fits={"top": {"rms_mm": 0.3, "n": 100, "v_mid_mm": 30.0}}, edges_used=["inner top edge"]),
+            _res(fits=FAR_FITS, edges_used=TOP, height={}),
+            None,
+        ),
     ],
 )
-def test_an_explanation_whose_inner_face_would_hide_the_others_foot_is_refused(
-    monkeypatch, far_diag, near_foot, measured_on
-):
-    """A profile one width inward of the true one (near, at 0), carried by the true inner top edge
-    (far, at +75) taken for its outer one and a line on the table taken for its foot: its edges agree
-    as one profile's, but its inner face, seen from -85 to +15 mm on the top plane (a parallax of
-    100 mm), would hide the true profile's foot, seen there at +75.5 - 100 mm, cleanly."""
-    near_fits = {
-        "outer": {"rms_mm": 0.3, "n": 100, "v_mid_mm": 15.0},
-        "foot": {"rms_mm": 0.4, "n": 100, "v_mid_mm": 16.0},
-    }
-    far_fits = {"top": {"rms_mm": 0.3, "n": 100, "v_mid_mm": 75.0}, "foot": {"rms_mm": 0.6, "n": 100, "v_mid_mm": 75.5}}
-    near = _res(fits=near_fits, edges_used=["outer top edge"], width_gap=(1.0, 1.35))
-    if not near_foot:  # its foot at +16 - 100 mm, within the far one's face: its top edge, at 15, is
-        near = _res(
-            fits={**near_fits, "top": {"rms_mm": 0.3, "n": 100, "v_mid_mm": 15.0}},
-            edges_used=["inner top edge", "outer top edge"],
-            height={"height_mm": 200.0},
-        )
-    far = _res(fits=far_fits, edges_used=["inner top edge"], **far_diag)
+def test_an_explanation_whose_inner_face_would_hide_the_others_foot_is_refused(monkeypatch, near, far, measured_on):
+    """An explanation that makes no profile, whose inner face, seen from -85 to +15 mm on the top
+    plane (a parallax of 100 mm), would hide the foot of another that makes one (+75.5 mm on the
+    table, seen at -24.5 mm): that face is not there. Never against an explanation that makes one
+    profile itself, nor where each face would hide the other's edge."""
     got = {0.0: near, 75.0: far}
     monkeypatch.setattr(side, "_measure_section", lambda img, band, sec, *a: got[sec.line.v0])
     band = Band(np.zeros(2), np.array([1.0, 0.0]), np.array([0.0, -1.0]), 3000.0)
@@ -254,14 +265,27 @@ def test_an_explanation_whose_inner_face_would_hide_the_others_foot_is_refused(
         assert r.reason is not None and r.reason.startswith("ambiguous"), r.reason
     else:
         assert r.reason is None and r.diag is not None and r is not got[measured_on]
-        if measured_on == 0.0:
-            assert "+75 mm away, is refused: its edges stand +4.2 mm off" in r.diag["decided_by"]
-        else:
-            assert (
-                "-75 mm away, is refused: its inner face, which would be seen from -85.0 to +15.0 mm"
-                in r.diag["decided_by"]
-            )
-            assert "would hide the other's inner foot measured at -24.5 mm" in r.diag["decided_by"]
+        assert (
+            "-75 mm away, is refused: its inner face, which would be seen from -85.0 to +15.0 mm"
+            in r.diag["decided_by"]
+        )
+        assert "would hide the other's inner foot measured at -24.5 mm" in r.diag["decided_by"]
+
+
+def test_an_outer_edge_beside_the_width_refutes_nothing_where_the_foot_stands_by_the_top_edge():
+    fits = {"top": {"v_mid_mm": 0.0}, "foot": {"v_mid_mm": 0.5}, "outer": {"v_mid_mm": -4.2}}
+    highlight = _res(fits=fits, width_gap=(4.2, 1.3), height={})
+    assert explanation.foot_confirms_top(highlight.diag, 1.3)
+    assert explanation.not_one_profile(highlight) is None and explanation.one_profile(highlight)
+    far_foot = _res(fits={**fits, "foot": {"v_mid_mm": 3.0}}, width_gap=(4.2, 1.3), height={})
+    assert not explanation.foot_confirms_top(far_foot.diag, 1.3)
+    assert explanation.not_one_profile(far_foot) is not None
+    unclean = _res(fits=fits, width_gap=(4.2, 1.3), not_found_finely=["foot"])
+    assert explanation.not_one_profile(unclean) is not None
+    # found only in the wide window: nothing clean stands where the outer edge would be
+    elsewhere = _res(fits=fits, outer_elsewhere=(4.7, 1.0), height={}, not_found_finely=["outer"])
+    assert explanation.foot_confirms_top(elsewhere.diag, 1.0)
+    assert explanation.not_one_profile(elsewhere) is not None
 
 
 @pytest.mark.parametrize(

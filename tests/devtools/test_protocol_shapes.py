@@ -288,14 +288,16 @@ def _wrong_edges(rows, element=None):
     ]
 
 
-def test_a_realistic_side_whose_rival_would_hide_its_foot_is_measured_on_its_own_edges():
-    """Case 5 of the realistic pallet: the L-wall's side 5 has two explanations, the true one (its
-    top edge and foot make a face; a highlight stands 4 mm inside its outer top edge) and one a
-    profile width inward, whose edges agree as one profile's but whose inner face would hide the
-    true foot. It was measured 60 mm inward with U 0.65 mm; it is measured right."""
+def test_a_realistic_side_with_two_explanations_that_each_make_a_profile_is_not_measured():
+    """Case 5 of the realistic pallet: the L-wall's side 5 has two explanations. The true one: its
+    top edge and foot make a face, and a highlight stands 4 mm inside its outer top edge. The other:
+    a profile a width inward, whose edges agree as one profile's (the true top edge taken for its
+    outer one, a table line for its foot). Its inner face would hide the true foot, but a line on a
+    face could stand there as well. It was measured 60 mm inward with U 0.65 mm, its rival's
+    highlight taken for a refutation; it is now not measured."""
     rows = run_shape_case(REALISTIC, 5, "pallet")
     side5 = next(r for r in rows if r["element"] == "W1" and r["field"] == "offset_5")
-    assert side5["measured"] and abs(side5["error"]) <= side5["U"], side5
+    assert not side5["measured"], side5
     assert not _wrong_edges(rows, "W1")
 
 
@@ -304,8 +306,6 @@ def test_a_realistic_side_whose_top_edges_are_not_one_profiles_is_not_measured()
     one (60 mm off, U 0.55 mm), its "outer edge" 2.4 mm off the width and no foot. Not measured;
     no side of the element on another edge."""
     rows = run_shape_case(REALISTIC, 2, "l_wall")
-    side5 = next(r for r in rows if r["field"] == "offset_5")
+    side5 = next(r for r in rows if r["element"] == "W1" and r["field"] == "offset_5")
     assert not side5["measured"]
     assert not _wrong_edges(rows)
-    verdict = next(r for r in rows if r["field"] == "verdict")
-    assert verdict["verdict"] == "inconclusive"

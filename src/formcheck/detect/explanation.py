@@ -9,7 +9,7 @@ import numpy as np
 
 from .crosssection import ROLE_NAMES
 
-__all__ = ["SideResult", "face_hides", "not_one_profile", "one_profile", "top_plane_edges"]
+__all__ = ["SideResult", "face_hides", "foot_confirms_top", "not_one_profile", "one_profile", "top_plane_edges"]
 
 
 @dataclass(frozen=True)
@@ -30,17 +30,34 @@ class SideResult:
     diag: dict | None = None
 
 
+def _clean(dg: dict) -> set:
+    """The roles an explanation's fine fits found cleanly."""
+    return set(dg.get("fits", {})) - set(dg.get("not_found_finely") or [])
+
+
+def foot_confirms_top(dg: dict, lim: float) -> bool:
+    """Whether an explanation's clean foot stands within twice ``lim`` (mm) of its clean inner top
+    edge at the side's middle, as the two lines of one vertical face do (``dg``: its diagnostics)."""
+    fits = dg.get("fits", {})
+    if not {"top", "foot"} <= _clean(dg):
+        return False
+    return abs(fits["foot"]["v_mid_mm"] - fits["top"]["v_mid_mm"]) <= 2.0 * lim
+
+
 def top_plane_edges(res: SideResult, width, parallax_mm: float | None = None) -> dict:
     """Where the edges that carried a measured explanation lie on the top plane at the side's middle
     (mm, the band's v), by role: its inner top edge, and its outer top edge as fitted (the
     diagnostics give it less the width); with ``parallax_mm`` (the inner face's, where it is in
-    view), also its inner foot where it was fitted cleanly, where its line on the table is seen on
-    the top plane (the parallax before it)."""
+    view), also its inner foot, seen on the top plane the parallax before its line on the table,
+    where it fitted cleanly and makes one profile with the others (a face of the design's height
+    with the top edge, or, without a clean top edge, the outer edge's stand within the limit)."""
     dg = res.diag or {}
     fits, used = dg.get("fits", {}), dg.get("edges_used") or []
     shift = {"top": 0.0, "outer": np.nan if width is None else width[0]}
     out = {r: fits[r]["v_mid_mm"] + shift[r] for r in shift if ROLE_NAMES[r] in used and r in fits}
-    if parallax_mm is not None and "foot" in fits and "foot" not in (dg.get("not_found_finely") or []):
+    clean, gap = _clean(dg), dg.get("width_gap")
+    by_width = "top" not in clean and gap is not None and abs(gap[0]) <= gap[1]  # then the gap is the foot's
+    if parallax_mm is not None and "foot" in clean and ("height" in dg or by_width):
         out["foot"] = fits["foot"]["v_mid_mm"] - abs(parallax_mm)
     return out
 
@@ -86,11 +103,17 @@ def not_one_profile(res: SideResult) -> str | None:
     edges farther from the width than twice what one profile's may be, the outer one also when found
     only in the wide window, :func:`formcheck.detect.side._outer_off`; or of the other sign than a forced polarity), or
     None. (The foot and outer edge's own check, at once the limit, is a fine one: here it counts at
-    twice the limit too.)"""
+    twice the limit too.) An outer edge found in its normal window off the width refutes nothing
+    where a clean foot stands by the inner top edge (:func:`foot_confirms_top`): it is then
+    something on the top face beside that edge, a highlight. One found only in the wide window
+    refutes still: nothing clean stands where the outer edge would be."""
     dg = res.diag or {}
     if dg.get("not_one_face") or dg.get("other_polarity"):
         return res.reason
-    for gap in (dg.get("width_gap"), dg.get("outer_elsewhere")):
+    beside = dg.get("width_gap")
+    if beside is not None and foot_confirms_top(dg, beside[1]):
+        beside = None
+    for gap in (beside, dg.get("outer_elsewhere")):
         if gap is not None and abs(gap[0]) > 2.0 * gap[1]:
             return (
                 f"its edges stand {gap[0]:+.1f} mm off the profile's width from each other (limit ±{2 * gap[1]:.1f} mm)"

@@ -17,7 +17,7 @@ from .bands import Band
 from .coarse import edge_weight
 from .combine import Fit, combine, edge_on_pull_px, fit_stats, local_effects, lone_check, profile_height, width_gap
 from .crosssection import ROLE_NAMES, Section
-from .explanation import SideResult, face_hides, not_one_profile, one_profile
+from .explanation import SideResult, face_hides, foot_confirms_top, not_one_profile, one_profile
 from .params import GuidedParams
 from .subpixel import FineImage, fine_halfwidth_mm, fine_two_pass, fit_problem
 
@@ -159,8 +159,7 @@ def _by_fine_fits(
     apart = alt.line.v0 - sec.line.v0
     h = fine_halfwidth_mm(gsd, p)
     pairs = ((mine, other, apart), (other, mine, -apart))
-    hid = [_hidden_by(b, a, face, width, h) for a, b, _ in pairs]  # b's face would hide a's edge
-    nos = [hid[i] if hid[1 - i] is None else None for i in (0, 1)]  # first, where it holds one way only
+    nos = [_hidden_by(b, a, face, width, h) for a, b, _ in pairs]  # b's face would hide a's edge
     nos += [not_one_profile(b) if one_profile(a) else None for a, b, _ in pairs]
     for (a, _, dv), no in zip(pairs + pairs, nos):
         if no is not None:
@@ -173,15 +172,14 @@ def _by_fine_fits(
 
 def _hidden_by(res: SideResult, rival: SideResult, face, width, h: float) -> str | None:
     """Why ``res`` cannot be the profile's: its inner face would hide a clean edge ``rival`` was
-    measured on (:func:`face_hides`), or None.
+    measured on (:func:`face_hides`), and ``rival``'s would hide none of its own; or None.
 
-    Only where ``res``'s own top edge and foot do not make a face of the design's height (then that
-    face is there, and the rival's edge is something on it), and ``rival`` is measured and either
-    makes one profile itself or, not refuted by its own edges, stands against an explanation that
-    makes none."""
-    if rival.reason is not None or "height" in (res.diag or {}):
+    Only against an explanation that makes no profile, for one measured cleanly and not refuted by
+    its own edges: a line on a true profile's face (residue of an earlier pour, a seam) can stand
+    where another explanation puts an edge, so the argument never outweighs a profile's own edges."""
+    if one_profile(res) or rival.reason is not None or not_one_profile(rival) is not None:
         return None
-    if not one_profile(rival) and (not_one_profile(rival) is not None or one_profile(res)):
+    if face_hides(rival, res, face, width, h) is not None:  # each face would hide the other's edge
         return None
     return face_hides(res, rival, face, width, h)
 
@@ -225,7 +223,7 @@ def _measure_section(img, band, sec: Section, face, z, gsd, gsd_foot, width, p: 
     if why is not None:
         d["not_one_face"] = True
         return SideResult(why, diag=d)
-    why = _disagreement(clean, gap, um)
+    why = _disagreement(clean, gap, d)
     if why is not None:
         return SideResult(why, diag=d)
     role = next(r for r in ("top", "outer", "foot") if r in clean)  # the foot, among magnets and grime, last
@@ -358,16 +356,16 @@ def _height_mismatch(hgt: dict | None, z) -> str | None:
     return None
 
 
-def _disagreement(clean: dict, gap: tuple | None, um: float) -> str | None:
+def _disagreement(clean: dict, gap: tuple | None, d: dict) -> str | None:
     """Why the clean edges cannot be one profile's, or None (``gap``: the top edge's, else the
-    foot's, stand from the outer edge less the width, and its limit, :func:`width_gap`; ``um``: the
-    side's middle, mm along it).
+    foot's, stand from the outer edge less the width, and its limit, :func:`width_gap`; ``d``: the
+    side's diagnostics, its fits in them).
 
     Without a clean top edge, the foot and the outer edge must agree within the limit. The two top
     edges may disagree by up to twice that (residue, a worn or rounded edge: their disagreement
     widens the side's uncertainty), farther only where a clean foot stands within twice the limit
-    of the inner top edge, as the two lines of one vertical face do (then the outer "edge" is
-    something beside it on the top face, a highlight)."""
+    of the inner top edge, as the two lines of one vertical face do (:func:`foot_confirms_top`;
+    then the outer "edge" is something beside it on the top face, a highlight)."""
     if gap is None:
         return None
     if "top" not in clean and "foot" in clean and abs(gap[0]) > gap[1]:
@@ -375,10 +373,7 @@ def _disagreement(clean: dict, gap: tuple | None, um: float) -> str | None:
             f"its inner top edge has no clean contrast, and its inner foot and outer edge disagree "
             f"by {gap[0]:+.1f} mm: not measured on either"
         )
-    if "top" not in clean or abs(gap[0]) <= 2.0 * gap[1]:
-        return None
-    at = np.array([1.0, um])
-    if "foot" in clean and abs(float((clean["foot"].fit["beta"] - clean["top"].fit["beta"]) @ at)) <= 2.0 * gap[1]:
+    if "top" not in clean or abs(gap[0]) <= 2.0 * gap[1] or foot_confirms_top(d, gap[1]):
         return None
     return (
         f"its inner and outer top edges stand {gap[0]:+.1f} mm off the profile's width from each other "
