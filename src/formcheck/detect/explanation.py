@@ -9,7 +9,15 @@ import numpy as np
 
 from .crosssection import ROLE_NAMES
 
-__all__ = ["SideResult", "face_hides", "foot_confirms_top", "not_one_profile", "one_profile", "top_plane_edges"]
+__all__ = [
+    "SideResult",
+    "face_hides",
+    "foot_confirms_top",
+    "not_one_profile",
+    "off_the_width",
+    "one_profile",
+    "top_plane_edges",
+]
 
 
 @dataclass(frozen=True)
@@ -42,6 +50,16 @@ def foot_confirms_top(dg: dict, lim: float) -> bool:
     if not {"top", "foot"} <= _clean(dg):
         return False
     return abs(fits["foot"]["v_mid_mm"] - fits["top"]["v_mid_mm"]) <= 2.0 * lim
+
+
+def off_the_width(dg: dict) -> tuple | None:
+    """An explanation's ``width_gap`` (stand, limit; mm) when its edges stand more than twice the
+    limit off the profile's width and no clean foot stands by its inner top edge
+    (:func:`foot_confirms_top`: the outer "edge" would then be a highlight beside it), else None."""
+    gap = dg.get("width_gap")
+    if gap is None or abs(gap[0]) <= 2.0 * gap[1] or foot_confirms_top(dg, gap[1]):
+        return None
+    return gap
 
 
 def top_plane_edges(res: SideResult, width, parallax_mm: float | None = None) -> dict:
@@ -110,10 +128,7 @@ def not_one_profile(res: SideResult) -> str | None:
     dg = res.diag or {}
     if dg.get("not_one_face") or dg.get("other_polarity"):
         return res.reason
-    beside = dg.get("width_gap")
-    if beside is not None and foot_confirms_top(dg, beside[1]):
-        beside = None
-    for gap in (beside, dg.get("outer_elsewhere")):
+    for gap in (off_the_width(dg), dg.get("outer_elsewhere")):
         if gap is not None and abs(gap[0]) > 2.0 * gap[1]:
             return (
                 f"its edges stand {gap[0]:+.1f} mm off the profile's width from each other (limit ±{2 * gap[1]:.1f} mm)"

@@ -51,7 +51,7 @@ from .crosssection import choose_all
 from .foreign import foreign_edges
 from .params import GuidedParams, parse_params
 from .result import ContourMeasurement, Detection, SideStats
-from .side import measure_side
+from .side import ambiguity, measure_side
 from .subpixel import FineImage, fine_halfwidth_mm
 
 __all__ = ["detect", "plan", "GuidedPlan", "GuidedParams", "MAX_GSD_MM"]
@@ -283,13 +283,12 @@ def _outline_edges(img: FineImage, plan: GuidedPlan, outline: list, width) -> di
     """Where the outline's chosen edges appear in each box-out side's band
     (:func:`formcheck.detect.foreign.foreign_edges`): by opening id, per side, ``(edges, length)``."""
     names = plan.design.outline.side_names
-    amb = plan.params.ambiguity
     z, faces = plan.z["outline"], plan.faces["outline"]
     # an outline side in doubt says nothing of where its edges are
     src = [
         (f"the outline's {names[k]} side", b, sec.line, z, faces[k][0] is not None, width)
         for k, (b, sec) in enumerate(zip(plan.bands["outline"], outline))
-        if sec.line is not None and sec.ambiguous is None and sec.runner_up < amb * sec.score
+        if sec.line is not None and ambiguity(sec, plan.params) is None
     ]
     C = img.camera.centre_table_mm
     return {

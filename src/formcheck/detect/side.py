@@ -17,11 +17,11 @@ from .bands import Band
 from .coarse import edge_weight
 from .combine import Fit, combine, edge_on_pull_px, fit_stats, local_effects, lone_check, profile_height, width_gap
 from .crosssection import ROLE_NAMES, Section
-from .explanation import SideResult, face_hides, foot_confirms_top, not_one_profile, one_profile
+from .explanation import SideResult, face_hides, not_one_profile, off_the_width, one_profile
 from .params import GuidedParams
 from .subpixel import FineImage, fine_halfwidth_mm, fine_two_pass, fit_problem
 
-__all__ = ["SideResult", "measure_side"]
+__all__ = ["SideResult", "ambiguity", "measure_side"]
 
 
 #: A side carried by its inner foot alone needs a cross-section seen at least this well (about one
@@ -61,7 +61,7 @@ def measure_side(
     """
     d = _side_diag(sec, face)
     why = _refusal(sec, p)
-    if why is not None and sec.alternative is not None and why == _ambiguity(sec, p):
+    if why is not None and sec.alternative is not None and why == ambiguity(sec, p):
         return _by_fine_fits(img, band, sec, sec.alternative, face, z, gsd, gsd_foot, width, p, why, d)
     if why is not None:
         return SideResult(why, diag=d)
@@ -140,8 +140,8 @@ def _by_fine_fits(
     edge with the gap before it) can pass there for the profile's cross-section. The fine fits can
     tell: the top edge and the foot of one profile make a face of the design's height, and its two
     top edges stand the profile's width apart. The side is measured on one explanation when the
-    other's inner face would hide one of its edges and its own hides none of the other's
-    (:func:`_hidden_by`), else when its edges make one profile (:func:`one_profile`) and the
+    other, which makes no profile, has an inner face that would hide one of its edges, and its own
+    hides none of the other's (:func:`_hidden_by`), else when its edges make one profile (:func:`one_profile`) and the
     other's clearly do not (:func:`not_one_profile`); else it stays ambiguous. ``kept``: the side's
     own measurement, kept unless the other explanation's edges make one profile and its own do not
     (a side whose credited edges were not all found finely, :func:`_unconfirmed`)."""
@@ -298,7 +298,7 @@ def _refusal(sec: Section, p: GuidedParams) -> str | None:
             f"no straight formwork edge within ±{p.coarse_search_mm:g} mm of its design position "
             f"({sec.reason}: hidden, missing, or the panel is elsewhere)"
         )
-    amb = _ambiguity(sec, p)
+    amb = ambiguity(sec, p)
     if amb is not None:
         return amb
     return _polarity_refusal(sec, p)
@@ -312,7 +312,7 @@ def _polarity_refusal(sec: Section, p: GuidedParams) -> str | None:
     return None
 
 
-def _ambiguity(sec: Section, p: GuidedParams) -> str | None:
+def ambiguity(sec: Section, p: GuidedParams) -> str | None:
     """Why the side's cross-section is ambiguous (two different edges explain it), or None."""
     if sec.ambiguous is not None:
         return f"ambiguous: {sec.ambiguous}; not measured"
@@ -364,7 +364,7 @@ def _disagreement(clean: dict, gap: tuple | None, d: dict) -> str | None:
     Without a clean top edge, the foot and the outer edge must agree within the limit. The two top
     edges may disagree by up to twice that (residue, a worn or rounded edge: their disagreement
     widens the side's uncertainty), farther only where a clean foot stands within twice the limit
-    of the inner top edge, as the two lines of one vertical face do (:func:`foot_confirms_top`;
+    of the inner top edge, as the two lines of one vertical face do (:func:`off_the_width`;
     then the outer "edge" is something beside it on the top face, a highlight)."""
     if gap is None:
         return None
@@ -373,7 +373,7 @@ def _disagreement(clean: dict, gap: tuple | None, d: dict) -> str | None:
             f"its inner top edge has no clean contrast, and its inner foot and outer edge disagree "
             f"by {gap[0]:+.1f} mm: not measured on either"
         )
-    if "top" not in clean or abs(gap[0]) <= 2.0 * gap[1] or foot_confirms_top(d, gap[1]):
+    if "top" not in clean or off_the_width(d) is None:  # d holds gap as its width_gap
         return None
     return (
         f"its inner and outer top edges stand {gap[0]:+.1f} mm off the profile's width from each other "
