@@ -288,6 +288,66 @@ def test_an_outer_edge_beside_the_width_refutes_nothing_where_the_foot_stands_by
     assert explanation.not_one_profile(elsewhere) is not None
 
 
+def _odd_top(foot_mm, **diag):
+    """Refused by its own edges: its inner top edge stands 2.3 mm off the width from its outer one
+    (limit 1.0 mm), with its foot ``foot_mm`` from the top edge (the outer edge, less the width, at
+    +2.3 mm)."""
+    fits = {"top": {"v_mid_mm": 0.0}, "foot": {"v_mid_mm": foot_mm}, "outer": {"v_mid_mm": 2.3}}
+    return _res(
+        "its inner and outer top edges stand +2.3 mm off the profile's width", fits=fits, width_gap=(2.3, 1.0), **diag
+    )
+
+
+def test_an_inner_top_edge_off_the_others_refutes_nothing_where_its_foot_and_outer_edge_agree():
+    """Its foot and outer top edge agree as one profile's: the top edge's fit is the odd one (a
+    chamfer, residue along it). The side is not measured on it (its own refusal stands), but it is
+    a profile there, which another explanation cannot take as refuted."""
+    agree = _odd_top(2.4)
+    assert explanation.foot_and_outer_agree(agree.diag) and not explanation.foot_confirms_top(agree.diag, 1.0)
+    assert explanation.off_the_width(agree.diag) is not None  # the side's own refusal
+    assert explanation.not_one_profile(agree) is None
+    for odd in (_odd_top(3.6), _odd_top(2.4, not_found_finely=["foot"]), _odd_top(2.4, not_found_finely=["outer"])):
+        assert not explanation.foot_and_outer_agree(odd.diag)
+        assert explanation.not_one_profile(odd) is not None
+
+
+WHOLE = _res(
+    fits={"top": {"v_mid_mm": 75.0}, "foot": {"v_mid_mm": 75.1}, "outer": {"v_mid_mm": 74.9}},
+    height={"height_mm": 200.1},
+    width_gap=(-0.1, 1.0),
+)
+
+
+def test_a_whole_profile_is_three_clean_edges_that_make_one():
+    assert explanation.whole_profile(WHOLE)
+    assert not explanation.whole_profile(ONE_FACE) and not explanation.whole_profile(ONE_WIDTH)
+    assert not explanation.whole_profile(replace(WHOLE, diag={**WHOLE.diag, "width_gap": (1.4, 1.0)}))
+    assert not explanation.whole_profile(replace(WHOLE, diag={**WHOLE.diag, "not_found_finely": ["foot"]}))
+    agree = _odd_top(2.4)
+    assert explanation.not_one_profile(agree) is None
+    assert explanation.not_one_profile(agree, against_whole=True) is not None
+
+
+@pytest.mark.parametrize(
+    "foot_mm, far, measured_on", [(2.4, ONE_FACE, None), (3.6, ONE_FACE, 75.0), (2.4, WHOLE, 75.0)]
+)
+def test_a_profile_whose_top_edge_is_the_odd_one_leaves_the_side_ambiguous(monkeypatch, foot_mm, far, measured_on):
+    """Two explanations 75 mm apart: the far one's top edge and foot make a face; the near one is
+    refused by its own edges, its top edge 2.3 mm off the others. Where its foot and outer edge agree
+    (the case of a realistic L-wall's short side, measured a profile width off with U 0.17 mm on
+    the far one, its "foot" the near one's top edge), both are profiles and the side is not measured;
+    where they do not, the near one is no profile and the far one is measured. Against a far one
+    all three of whose edges make one profile, two of three agreeing do not hold."""
+    got = {0.0: _odd_top(foot_mm), 75.0: far}
+    monkeypatch.setattr(side, "_measure_section", lambda img, band, sec, *a: got[sec.line.v0])
+    band = Band(np.zeros(2), np.array([1.0, 0.0]), np.array([0.0, -1.0]), 3000.0)
+    r = side.measure_side(None, band, _ambiguous(), (None, None), -200.0, 1.0, 1.0, (60.0, 0.2, 4), GuidedParams())
+    if measured_on is None:
+        assert r.reason is not None and r.reason.startswith("ambiguous"), r.reason
+    else:
+        assert r.reason is None and "is refused: its edges stand +2.3 mm off" in r.diag["decided_by"]
+
+
 @pytest.mark.parametrize(
     "forced, far, measured_on",
     [("auto", NOT_WIDTH, 0.0), ("rising", NOT_WIDTH, 0.0), ("falling", NOT_WIDTH, None), ("falling", ONE_FACE, 75.0)],

@@ -309,3 +309,17 @@ def test_a_realistic_side_whose_top_edges_are_not_one_profiles_is_not_measured()
     side5 = next(r for r in rows if r["element"] == "W1" and r["field"] == "offset_5")
     assert not side5["measured"]
     assert not _wrong_edges(rows)
+
+
+def test_a_realistic_side_is_not_measured_where_a_profile_with_an_odd_top_edge_stands_against_it():
+    """Case 10 of the realistic L-wall, its short side 5: the true profile's foot and outer top edge
+    agree, its top edge's fit stands 2.3 mm off them; a profile a width outward has a top edge (the
+    true outer one) and a "foot" (the true top edge's image). It was measured on the second, 60 mm
+    off with U 0.17 mm, and the element failed while within tolerance. Now the side is not
+    measured, and the element does not fail. (Its side 3, measured on an outer top edge alone 20 mm
+    off, is left: the note of 2026-12-17.)"""
+    rows = run_shape_case(REALISTIC, 10, "l_wall")
+    side5 = next(r for r in rows if r["element"] == "W1" and r["field"] == "offset_5")
+    assert not side5["measured"], side5
+    verdict = next(r for r in rows if r["field"] == "verdict")
+    assert verdict["verdict"] != "fail" or not verdict["truth_in_tolerance"]

@@ -12,11 +12,13 @@ from .crosssection import ROLE_NAMES
 __all__ = [
     "SideResult",
     "face_hides",
+    "foot_and_outer_agree",
     "foot_confirms_top",
     "not_one_profile",
     "off_the_width",
     "one_profile",
     "top_plane_edges",
+    "whole_profile",
 ]
 
 
@@ -60,6 +62,17 @@ def off_the_width(dg: dict) -> tuple | None:
     if gap is None or abs(gap[0]) <= 2.0 * gap[1] or foot_confirms_top(dg, gap[1]):
         return None
     return gap
+
+
+def foot_and_outer_agree(dg: dict) -> bool:
+    """Whether an explanation's clean foot and clean outer top edge (less the width) stand within the
+    width's limit of each other at the side's middle, as one profile's do (``dg``: its diagnostics,
+    with a ``width_gap``)."""
+    gap = dg.get("width_gap")
+    if gap is None or not {"foot", "outer"} <= _clean(dg):
+        return False
+    fits = dg["fits"]
+    return abs(fits["outer"]["v_mid_mm"] - fits["foot"]["v_mid_mm"]) <= gap[1]
 
 
 def top_plane_edges(res: SideResult, width, parallax_mm: float | None = None) -> dict:
@@ -116,19 +129,46 @@ def one_profile(res: SideResult) -> bool:
     return res.reason is None and ("height" in dg or (gap is not None and abs(gap[0]) <= gap[1]))
 
 
-def not_one_profile(res: SideResult) -> str | None:
-    """Why an explanation's edges cannot be one profile's (refused by :func:`formcheck.detect.side._height_mismatch`; two top
-    edges farther from the width than twice what one profile's may be, the outer one also when found
-    only in the wide window, :func:`formcheck.detect.side._outer_off`; or of the other sign than a forced polarity), or
-    None. (The foot and outer edge's own check, at once the limit, is a fine one: here it counts at
-    twice the limit too.) An outer edge found in its normal window off the width refutes nothing
-    where a clean foot stands by the inner top edge (:func:`foot_confirms_top`): it is then
-    something on the top face beside that edge, a highlight. One found only in the wide window
-    refutes still: nothing clean stands where the outer edge would be."""
+def whole_profile(res: SideResult) -> bool:
+    """Measured on all three of a profile's edges, which make one profile together: its clean top
+    edge and foot a face of the design's height, its clean outer top edge the width from the top
+    edge (within the limit)."""
+    dg = res.diag or {}
+    gap = dg.get("width_gap")
+    return (
+        one_profile(res)
+        and "height" in dg
+        and gap is not None
+        and abs(gap[0]) <= gap[1]
+        and {"top", "foot", "outer"} <= _clean(dg)
+    )
+
+
+def not_one_profile(res: SideResult, against_whole: bool = False) -> str | None:
+    """Why an explanation's edges cannot be one profile's, or None.
+
+    Refused by :func:`formcheck.detect.side._height_mismatch`; two top edges farther from the width
+    than twice what one profile's may be, the outer one also when found only in the wide window
+    (:func:`formcheck.detect.side._outer_off`); or of the other sign than a forced polarity. (The
+    foot and outer edge's own check, at once the limit, is a fine one: here it counts at twice the
+    limit too.)
+
+    - An outer edge found in its normal window off the width refutes nothing where a clean foot
+      stands by the inner top edge (:func:`foot_confirms_top`): it is then something on the top
+      face beside that edge, a highlight. One found only in the wide window refutes still: nothing
+      clean stands where the outer edge would be.
+    - Nor does an inner top edge off the others where its clean foot and outer edge agree as one
+      profile's (:func:`foot_and_outer_agree`): the profile stands there, and its top edge's fit is
+      the odd one (a chamfer, residue along it), which leaves its own side unmeasured, not another
+      explanation right. Unless it stands ``against_whole``: against an explanation all three of
+      whose edges make one profile (:func:`whole_profile`), two of three agreeing are the weaker
+      evidence.
+    """
     dg = res.diag or {}
     if dg.get("not_one_face") or dg.get("other_polarity"):
         return res.reason
-    for gap in (off_the_width(dg), dg.get("outer_elsewhere")):
+    off = None if foot_and_outer_agree(dg) and not against_whole else off_the_width(dg)
+    for gap in (off, dg.get("outer_elsewhere")):
         if gap is not None and abs(gap[0]) > 2.0 * gap[1]:
             return (
                 f"its edges stand {gap[0]:+.1f} mm off the profile's width from each other (limit ±{2 * gap[1]:.1f} mm)"

@@ -17,7 +17,7 @@ from .bands import Band
 from .coarse import edge_weight
 from .combine import Fit, combine, edge_on_pull_px, fit_stats, local_effects, lone_check, profile_height, width_gap
 from .crosssection import ROLE_NAMES, Section
-from .explanation import SideResult, face_hides, not_one_profile, off_the_width, one_profile
+from .explanation import SideResult, face_hides, not_one_profile, off_the_width, one_profile, whole_profile
 from .params import GuidedParams
 from .subpixel import FineImage, fine_halfwidth_mm, fine_two_pass, fit_problem
 
@@ -160,7 +160,7 @@ def _by_fine_fits(
     h = fine_halfwidth_mm(gsd, p)
     pairs = ((mine, other, apart), (other, mine, -apart))
     nos = [_hidden_by(b, a, face, width, h) for a, b, _ in pairs]  # b's face would hide a's edge
-    nos += [not_one_profile(b) if one_profile(a) else None for a, b, _ in pairs]
+    nos += [not_one_profile(b, whole_profile(a)) if one_profile(a) else None for a, b, _ in pairs]
     for (a, _, dv), no in zip(pairs + pairs, nos):
         if no is not None:
             note = f"two explanations at first; the other one, {dv:+.0f} mm away, is refused: {no}"
