@@ -452,7 +452,7 @@ def test_a_side_decided_by_an_edge_the_fine_fit_does_not_find_is_in_doubt(score,
     "mine, far, outcome",
     [
         (UNFOUND, ONE_FACE, "ambiguous"),  # the other's edges make one profile, its own do not: in doubt
-        (UNFOUND, LONE, "kept"),  # the other says nothing either: measured as it was
+        (UNFOUND, LONE, "alike"),  # neither a profile, the other better seen once the foot is gone
         (replace(UNFOUND, diag={**UNFOUND.diag, "height": {"height_mm": 200.0}}), ONE_FACE, "kept"),  # both profiles
         (UNFOUND, NOT_FACE, "kept"),
         (replace(NOT_WIDTH, diag={**NOT_WIDTH.diag, "not_found_finely": ["foot"]}), ONE_FACE, "other"),  # refuted
@@ -469,10 +469,39 @@ def test_a_side_in_doubt_is_refused_only_where_the_other_explanation_is_a_profil
     r = side.measure_side(None, band, sec, (-40.0, 30.0), -200.0, 1.0, 1.0, (60.0, 0.2, 4), GuidedParams())
     if outcome == "kept":
         assert r is mine
+    elif outcome == "alike":
+        assert r.reason is not None and "seen about as well as this one (scores 2.00 and 0.27)" in r.reason, r.reason
     elif outcome == "other":  # its own edges refute it, the other's make one profile: measured on that one
         assert r.reason is None and r.diag is not None and "-75 mm away, is refused" in r.diag["decided_by"]
     else:
         assert r.reason is not None and "not found by the fine fit" in r.reason, r.reason
+
+
+@pytest.mark.parametrize(
+    "alt_score, other, alike",
+    [
+        (2.0, LONE, (0.27, 2.0)),
+        (0.3, LONE, (0.27, 0.3)),  # 0.3 >= 0.85 * 0.27
+        (0.2, LONE, None),  # less well seen than the side's own
+        (2.0, _res(not_found_finely=["top"]), (0.27, 1.0)),  # its own top edge (1.0) lost as well
+        (1.2, _res(not_found_finely=["top"]), None),  # 1.2 - 1.0 < 0.85 * 0.27
+        (2.0, ONE_FACE, None),  # a profile: the one-profile test decides, not this
+        (2.0, _res("edge not found along its length"), None),  # not measured
+    ],
+)
+def test_two_explanations_left_alike_by_the_fine_fits(alt_score, other, alike):
+    """The side's own explanation, credited with a foot (contrast 0.6: 1.0 of its score 1.27) that
+    the fine fit does not find, is left with 0.27; the other one, measured on its one edge, keeps its
+    score less what it lost the same way. At least 0.85 of the side's own: the two are alike, and the
+    side is ambiguous (where neither makes one profile)."""
+    sec = replace(_ambiguous(), ambiguous=None, score=1.27, runner_up=0.86, contrast={"top": 0.6, "foot": 0.6})
+    alt = replace(sec.alternative, score=alt_score, contrast={"top": 1.0})
+    got = explanation.seen_alike(sec, UNFOUND, alt, other, 0.85)
+    if alike is None:
+        assert got is None
+    else:
+        assert got == pytest.approx(alike)
+    assert explanation.seen_alike(sec, ONE_FACE, alt, LONE, 0.85) is None  # its own a profile
 
 
 @pytest.mark.parametrize("confirmed, measured", [(False, False), (True, True)])

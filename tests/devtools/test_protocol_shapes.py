@@ -323,3 +323,14 @@ def test_a_realistic_side_is_not_measured_where_a_profile_with_an_odd_top_edge_s
     assert not side5["measured"], side5
     verdict = next(r for r in rows if r["field"] == "verdict")
     assert verdict["verdict"] != "fail" or not verdict["truth_in_tolerance"]
+
+
+def test_a_realistic_side_left_on_its_foot_alone_against_a_top_edge_alone_is_not_measured():
+    """Case 6 of the realistic notched wall, its side 6: chosen for its top and outer edges, neither
+    of which the fine fits find, it was measured on its foot alone, 6.5 mm off (a flange's end),
+    with U 0.11 mm. The other explanation, a top edge alone, is about as well seen once that credit
+    is gone: the side is not measured."""
+    rows = run_shape_case(REALISTIC, 6, "notched_wall")
+    side6 = next(r for r in rows if r["element"] == "N1" and r["field"] == "offset_6")
+    assert not side6["measured"], side6
+    assert not _wrong_edges(rows)

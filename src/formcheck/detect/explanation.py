@@ -7,7 +7,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .crosssection import ROLE_NAMES
+from .coarse import edge_weight
+from .crosssection import ROLE_NAMES, Section
 
 __all__ = [
     "SideResult",
@@ -17,6 +18,7 @@ __all__ = [
     "not_one_profile",
     "off_the_width",
     "one_profile",
+    "seen_alike",
     "top_plane_edges",
     "whole_profile",
 ]
@@ -174,3 +176,19 @@ def not_one_profile(res: SideResult, against_whole: bool = False) -> str | None:
                 f"its edges stand {gap[0]:+.1f} mm off the profile's width from each other (limit ±{2 * gap[1]:.1f} mm)"
             )
     return None
+
+
+def seen_alike(sec: Section, mine: SideResult, alt: Section, other: SideResult, ambiguity: float) -> tuple | None:
+    """The scores of a side's explanation ``sec``, measured as ``mine``, and of the other one,
+    ``alt``, measured as ``other``, as the fine fits leave them: ``(own, other's)`` when the other is
+    left about as well seen as the side's own (at least ``ambiguity`` of it, as the coarse choice
+    tests), both measured and neither making one profile (:func:`one_profile`); else None. A score
+    so left is the coarse one less the share of the edges it was credited with that the fine fits
+    did not find (:func:`formcheck.detect.coarse.edge_weight` of each)."""
+    if other.reason is not None or mine.reason is not None or one_profile(mine) or one_profile(other):
+        return None
+    seen = tuple(
+        s.score - float(sum(edge_weight(s.contrast[r]) for r in (res.diag or {}).get("not_found_finely") or []))
+        for s, res in ((sec, mine), (alt, other))
+    )
+    return seen if seen[1] >= ambiguity * seen[0] else None

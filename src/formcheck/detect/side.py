@@ -17,7 +17,15 @@ from .bands import Band
 from .coarse import edge_weight
 from .combine import Fit, combine, edge_on_pull_px, fit_stats, local_effects, lone_check, profile_height, width_gap
 from .crosssection import ROLE_NAMES, Section
-from .explanation import SideResult, face_hides, not_one_profile, off_the_width, one_profile, whole_profile
+from .explanation import (
+    SideResult,
+    face_hides,
+    not_one_profile,
+    off_the_width,
+    one_profile,
+    seen_alike,
+    whole_profile,
+)
 from .params import GuidedParams
 from .subpixel import FineImage, fine_halfwidth_mm, fine_two_pass, fit_problem
 
@@ -143,8 +151,9 @@ def _by_fine_fits(
     other, which makes no profile, has an inner face that would hide one of its edges, and its own
     hides none of the other's (:func:`_hidden_by`), else when its edges make one profile (:func:`one_profile`) and the
     other's clearly do not (:func:`not_one_profile`); else it stays ambiguous. ``kept``: the side's
-    own measurement, kept unless the other explanation's edges make one profile and its own do not
-    (a side whose credited edges were not all found finely, :func:`_unconfirmed`)."""
+    own measurement, kept unless the other explanation's edges make one profile and its own do not,
+    or the fine fits leave the two about as well seen (:func:`~formcheck.detect.explanation.seen_alike`;
+    a side whose credited edges were not all found finely, :func:`_unconfirmed`)."""
     if alt.line is None or sec.line is None:  # a bug: choose() gives an alternative only to a line
         raise RuntimeError("_by_fine_fits: an explanation without its line")
 
@@ -165,9 +174,16 @@ def _by_fine_fits(
         if no is not None:
             note = f"two explanations at first; the other one, {dv:+.0f} mm away, is refused: {no}"
             return replace(a, notes=a.notes + (note,), diag={**(a.diag or {}), "decided_by": note})
-    if kept is not None and not (one_profile(other) and not one_profile(mine)):
+    if kept is None or (one_profile(other) and not one_profile(mine)):
+        return SideResult(why, diag=d)
+    seen = seen_alike(sec, kept, alt, other, p.ambiguity)
+    if seen is None:
         return kept
-    return SideResult(why, diag=d)
+    return SideResult(
+        f"ambiguous: without the edges the fine fits did not find, another explanation {apart:+.0f} mm away is "
+        f"seen about as well as this one (scores {seen[1]:.2f} and {seen[0]:.2f}); not measured",
+        diag=d,
+    )
 
 
 def _hidden_by(res: SideResult, rival: SideResult, face, width, h: float) -> str | None:
