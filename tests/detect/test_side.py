@@ -486,6 +486,7 @@ def test_a_side_in_doubt_is_refused_only_where_the_other_explanation_is_a_profil
         (2.0, _res(not_found_finely=["top"]), (0.27, 1.0)),  # its own top edge (1.0) lost as well
         (1.2, _res(not_found_finely=["top"]), None),  # 1.2 - 1.0 < 0.85 * 0.27
         (2.0, ONE_FACE, None),  # a profile: the one-profile test decides, not this
+        (-0.5, LONE, None),  # the other's is lower still
         (2.0, _res("edge not found along its length"), None),  # not measured
     ],
 )
@@ -502,6 +503,27 @@ def test_two_explanations_left_alike_by_the_fine_fits(alt_score, other, alike):
     else:
         assert got == pytest.approx(alike)
     assert explanation.seen_alike(sec, ONE_FACE, alt, LONE, 0.85) is None  # its own a profile
+    # nothing of its own left (a prior below zero, its only credited edges not found): alike whatever
+    # the other's, since a ratio of scores below zero says nothing
+    nothing = replace(sec, score=0.7)
+    assert explanation.seen_alike(nothing, UNFOUND, alt, LONE, 0.85) == pytest.approx((-0.3, alt_score))
+
+
+def test_two_explanations_each_refuted_by_the_others_argument_leave_the_side_ambiguous(monkeypatch):
+    """Both make a face of the design's height, and both were credited with an outer top edge that
+    the fine fits found only well off the width: each refutes the other alike, and the order in
+    which they are looked at must not pick one."""
+    far = _res(height={"height_mm": 199.0}, outer_elsewhere=(5.1, 1.0), not_found_finely=["outer"])
+    near = _res(height={"height_mm": 201.0}, outer_elsewhere=(4.7, 1.0), not_found_finely=["outer"])
+    assert explanation.one_profile(near) and explanation.not_one_profile(near) is not None
+    got = {0.0: near, 75.0: far}
+    monkeypatch.setattr(side, "_measure_section", lambda img, band, sec, *a: got[sec.line.v0])
+    band = Band(np.zeros(2), np.array([1.0, 0.0]), np.array([0.0, -1.0]), 3000.0)
+    r = side.measure_side(None, band, _ambiguous(), (None, None), -200.0, 1.0, 1.0, (60.0, 0.2, 4), GuidedParams())
+    assert r.reason is not None and r.reason.startswith("ambiguous"), r.reason
+    got[75.0] = ONE_FACE  # the far one unrefuted: measured on it
+    r = side.measure_side(None, band, _ambiguous(), (None, None), -200.0, 1.0, 1.0, (60.0, 0.2, 4), GuidedParams())
+    assert r.reason is None and "is refused: its edges stand +4.7 mm off" in r.diag["decided_by"]
 
 
 @pytest.mark.parametrize("confirmed, measured", [(False, False), (True, True)])

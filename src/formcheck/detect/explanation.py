@@ -182,7 +182,8 @@ def seen_alike(sec: Section, mine: SideResult, alt: Section, other: SideResult, 
     """The scores of a side's explanation ``sec``, measured as ``mine``, and of the other one,
     ``alt``, measured as ``other``, as the fine fits leave them: ``(own, other's)`` when the other is
     left about as well seen as the side's own (at least ``ambiguity`` of it, as the coarse choice
-    tests), both measured and neither making one profile (:func:`one_profile`); else None. A score
+    tests; or when nothing of the side's own is left), both measured and neither making one profile
+    (:func:`one_profile`); else None. A score
     so left is the coarse one less the share of the edges it was credited with that the fine fits
     did not find (:func:`formcheck.detect.coarse.edge_weight` of each)."""
     if other.reason is not None or mine.reason is not None or one_profile(mine) or one_profile(other):
@@ -191,4 +192,4 @@ def seen_alike(sec: Section, mine: SideResult, alt: Section, other: SideResult, 
         s.score - float(sum(edge_weight(s.contrast[r]) for r in (res.diag or {}).get("not_found_finely") or []))
         for s, res in ((sec, mine), (alt, other))
     )
-    return seen if seen[1] >= ambiguity * seen[0] else None
+    return seen if seen[0] <= 0.0 or seen[1] >= ambiguity * seen[0] else None  # nothing of its own left: alike

@@ -170,11 +170,13 @@ def _by_fine_fits(
     pairs = ((mine, other, apart), (other, mine, -apart))
     nos = [_hidden_by(b, a, face, width, h) for a, b, _ in pairs]  # b's face would hide a's edge
     nos += [not_one_profile(b, whole_profile(a)) if one_profile(a) else None for a, b, _ in pairs]
-    for (a, _, dv), no in zip(pairs + pairs, nos):
-        if no is not None:
-            note = f"two explanations at first; the other one, {dv:+.0f} mm away, is refused: {no}"
-            return replace(a, notes=a.notes + (note,), diag={**(a.diag or {}), "decided_by": note})
-    if kept is None or (one_profile(other) and not one_profile(mine)):
+    # each refuted by the other's argument (both faces' heights made, both with an outer edge off): no decision
+    won = [(a, dv, nos[k] or nos[k + 2]) for k, (a, _, dv) in enumerate(pairs) if nos[k] or nos[k + 2]]
+    if len(won) == 1:
+        a, dv, no = won[0]
+        note = f"two explanations at first; the other one, {dv:+.0f} mm away, is refused: {no}"
+        return replace(a, notes=a.notes + (note,), diag={**(a.diag or {}), "decided_by": note})
+    if won or kept is None or (one_profile(other) and not one_profile(mine)):
         return SideResult(why, diag=d)
     seen = seen_alike(sec, kept, alt, other, p.ambiguity)
     if seen is None:
