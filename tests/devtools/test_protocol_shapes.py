@@ -334,3 +334,14 @@ def test_a_realistic_side_left_on_its_foot_alone_against_a_top_edge_alone_is_not
     side6 = next(r for r in rows if r["element"] == "N1" and r["field"] == "offset_6")
     assert not side6["measured"], side6
     assert not _wrong_edges(rows)
+
+
+def test_a_width_the_design_states_bounds_the_limit_of_one_profile():
+    """Case 12 of the realistic L-wall: the design states a 60 mm profile; the fine fits measured it
+    on two sides 0.65 mm apart, which opened the limit within which two top edges count as one
+    profile to 2.6 mm. Side 5's top edges, 2.1-2.4 mm off the width (one of them not this profile's
+    edge, no foot by the top edge), passed, and it was measured 52 mm off with U 0.6 mm. With the
+    design's width the limit is 1 mm and the side is not measured."""
+    rows = run_shape_case(REALISTIC, 12, "l_wall")
+    side5 = next(r for r in rows if r["element"] == "W1" and r["field"] == "offset_5")
+    assert not side5["measured"], side5

@@ -272,8 +272,10 @@ def _coarse_stage(img: FineImage, plan: GuidedPlan, p: GuidedParams, diag: dict)
     diag["profile_width_fine"] = (
         None if fine_width is None else {"width_mm": fine_width[0], "std_mm": fine_width[1], "sides": fine_width[2]}
     )
-    if fine_width is None and width_design:
-        fine_width = (float(width_design), 0.2, 1)  # as designed: a rolled profile's width to a few tenths
+    if width_design and (fine_width is None or abs(fine_width[0] - width_design) <= 1.5):
+        # as designed, a rolled profile's width to a few tenths: the fine fits, which measure it on a
+        # few sides with their own errors, only check it (and replace it where it is clearly off)
+        fine_width = (float(width_design), 0.2, 1 if fine_width is None else fine_width[2])
     if fine_width is not None:
         fine_width = (*fine_width[:3], confirmed)
     return _Coarse(img, bands_of, faces, z_of, sections, fine_width)
