@@ -20,6 +20,7 @@ __all__ = [
     "one_profile",
     "seen_alike",
     "top_plane_edges",
+    "unfound_share",
     "whole_profile",
 ]
 
@@ -138,7 +139,7 @@ def whole_profile(res: SideResult) -> bool:
     dg = res.diag or {}
     gap = dg.get("width_gap")
     return (
-        one_profile(res)
+        res.reason is None
         and "height" in dg
         and gap is not None
         and abs(gap[0]) <= gap[1]
@@ -178,18 +179,21 @@ def not_one_profile(res: SideResult, against_whole: bool = False) -> str | None:
     return None
 
 
+def unfound_share(sec: Section, res: SideResult) -> float:
+    """The share of an explanation's coarse score (``sec``) that the edges it was credited with, but
+    the fine fits did not find (``res``'s ``not_found_finely``), carry: each one's
+    :func:`formcheck.detect.coarse.edge_weight`."""
+    return float(sum(edge_weight(sec.contrast[r]) for r in (res.diag or {}).get("not_found_finely") or []))
+
+
 def seen_alike(sec: Section, mine: SideResult, alt: Section, other: SideResult, ambiguity: float) -> tuple | None:
     """The scores of a side's explanation ``sec``, measured as ``mine``, and of the other one,
     ``alt``, measured as ``other``, as the fine fits leave them: ``(own, other's)`` when the other is
     left about as well seen as the side's own (at least ``ambiguity`` of it, as the coarse choice
     tests; or when nothing of the side's own is left), both measured and neither making one profile
-    (:func:`one_profile`); else None. A score
-    so left is the coarse one less the share of the edges it was credited with that the fine fits
-    did not find (:func:`formcheck.detect.coarse.edge_weight` of each)."""
+    (:func:`one_profile`); else None. A score so left is the coarse one less its
+    :func:`unfound_share`."""
     if other.reason is not None or mine.reason is not None or one_profile(mine) or one_profile(other):
         return None
-    seen = tuple(
-        s.score - float(sum(edge_weight(s.contrast[r]) for r in (res.diag or {}).get("not_found_finely") or []))
-        for s, res in ((sec, mine), (alt, other))
-    )
+    seen = (sec.score - unfound_share(sec, mine), alt.score - unfound_share(alt, other))
     return seen if seen[0] <= 0.0 or seen[1] >= ambiguity * seen[0] else None  # nothing of its own left: alike

@@ -260,7 +260,7 @@ def _coarse_stage(img: FineImage, plan: GuidedPlan, p: GuidedParams, diag: dict)
         )
     if learned is None:  # the learned width's sections were measured finely as they were chosen
         fine_width = _width.fine_width(img, bands_of["outline"], sections["outline"], z_of["outline"], gsd, p)
-    if fine_width is not None and (width is None or abs(fine_width[0] - width) > 1.5):
+    if fine_width is not None and (width is None or abs(fine_width[0] - width) > _width.SAME_WIDTH_MM):
         # the coarse width was a few millimetres off: choose again with the measured one
         width, tol = fine_width[0], 2.0
         sections = choose_all(evidence, pairs, width, tol, kw)
@@ -272,10 +272,11 @@ def _coarse_stage(img: FineImage, plan: GuidedPlan, p: GuidedParams, diag: dict)
     diag["profile_width_fine"] = (
         None if fine_width is None else {"width_mm": fine_width[0], "std_mm": fine_width[1], "sides": fine_width[2]}
     )
-    if width_design and (fine_width is None or abs(fine_width[0] - width_design) <= 1.5):
+    if width_design and (fine_width is None or abs(fine_width[0] - width_design) <= _width.SAME_WIDTH_MM):
         # as designed, a rolled profile's width to a few tenths: the fine fits, which measure it on a
         # few sides with their own errors, only check it (and replace it where it is clearly off)
-        fine_width = (float(width_design), 0.2, 1 if fine_width is None else fine_width[2])
+        n = 1 if fine_width is None else fine_width[2]
+        fine_width = (float(width_design), _width.ROLLED_WIDTH_STD_MM, n)
     if fine_width is not None:
         fine_width = (*fine_width[:3], confirmed)
     return _Coarse(img, bands_of, faces, z_of, sections, fine_width)

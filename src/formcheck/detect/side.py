@@ -24,6 +24,7 @@ from .explanation import (
     off_the_width,
     one_profile,
     seen_alike,
+    unfound_share,
     whole_profile,
 )
 from .params import GuidedParams
@@ -117,8 +118,7 @@ def _unconfirmed(sec: Section, res: SideResult) -> str | None:
     missing = (res.diag or {}).get("not_found_finely") or []
     if res.reason is not None or not missing:
         return None
-    share = float(sum(edge_weight(sec.contrast[r]) for r in missing))
-    if share < sec.score - sec.runner_up:  # it did not decide
+    if unfound_share(sec, res) < sec.score - sec.runner_up:  # it did not decide
         return None
     names = " and ".join(ROLE_NAMES[r] for r in missing)
     return (
@@ -171,7 +171,7 @@ def _by_fine_fits(
     nos = [_hidden_by(b, a, face, width, h) for a, b, _ in pairs]  # b's face would hide a's edge
     nos += [not_one_profile(b, whole_profile(a)) if one_profile(a) else None for a, b, _ in pairs]
     # each refuted by the other's argument (both faces' heights made, both with an outer edge off): no decision
-    won = [(a, dv, nos[k] or nos[k + 2]) for k, (a, _, dv) in enumerate(pairs) if nos[k] or nos[k + 2]]
+    won = [(a, dv, no) for (a, _, dv), no in zip(pairs, (nos[0] or nos[2], nos[1] or nos[3])) if no is not None]
     if len(won) == 1:
         a, dv, no = won[0]
         note = f"two explanations at first; the other one, {dv:+.0f} mm away, is refused: {no}"

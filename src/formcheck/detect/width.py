@@ -14,13 +14,21 @@ from .crosssection import Section, choose_all, width_candidates
 from .linefit import mid_var
 from .subpixel import FineImage, fine_two_pass, fit_problem
 
-__all__ = ["CONFIRM_WIDTH_STD_MM", "Learned", "learn_width", "fine_width"]
+__all__ = ["CONFIRM_WIDTH_STD_MM", "ROLLED_WIDTH_STD_MM", "SAME_WIDTH_MM", "Learned", "learn_width", "fine_width"]
 
 
 #: A learned profile width is confirmed when the sides' fine widths agree to this (mm, one profile's
 #: standard deviation): the profiles of one stock are rolled to a few tenths, and the fine fits are
 #: good to a few tenths too.
 CONFIRM_WIDTH_STD_MM = 1.0
+
+#: One profile's width spread, mm (standard deviation): a rolled profile's width to a few tenths. The
+#: least a measured width's spread is taken for, and a width the design states is taken with.
+ROLLED_WIDTH_STD_MM = 0.2
+
+#: Two profile widths this close (mm) are one: a fine width within it of the coarse one (or of the
+#: design's) leaves the sides' choice as it is; beyond it, they are chosen again with the fine one.
+SAME_WIDTH_MM = 1.5
 
 
 class Learned(NamedTuple):
@@ -115,7 +123,7 @@ def fine_width(img, bands, sections, z, gsd, p):
     mean = float(np.sum(wt * w) / np.sum(wt))
     formal = float(np.sqrt(1.0 / np.sum(wt)))
     spread = float(np.sqrt(np.sum(wt * (w - mean) ** 2) / np.sum(wt))) if len(w) >= 2 else 0.0
-    return mean, max(spread * np.sqrt(len(w)), formal * np.sqrt(len(w)), 0.2), len(w)
+    return mean, max(spread * np.sqrt(len(w)), formal * np.sqrt(len(w)), ROLLED_WIDTH_STD_MM), len(w)
 
 
 def _side_width(img, band: Band, sec: Section, z, gsd, p):
