@@ -478,35 +478,38 @@ def test_a_side_in_doubt_is_refused_only_where_the_other_explanation_is_a_profil
 
 
 @pytest.mark.parametrize(
-    "alt_score, other, alike",
+    "runner_up, other, alike",
     [
-        (2.0, LONE, (0.27, 2.0)),
-        (0.3, LONE, (0.27, 0.3)),  # 0.3 >= 0.85 * 0.27
+        (0.86, LONE, (0.27, 0.86)),  # the other lost nothing: far better seen than what is left of its own
+        (0.25, LONE, (0.27, 0.25)),  # 0.25 >= 0.85 * 0.27
         (0.2, LONE, None),  # less well seen than the side's own
-        (2.0, _res(not_found_finely=["top"]), (0.27, 1.0)),  # its own top edge (1.0) lost as well
-        (1.2, _res(not_found_finely=["top"]), None),  # 1.2 - 1.0 < 0.85 * 0.27
-        (2.0, ONE_FACE, None),  # a profile: the one-profile test decides, not this
+        (1.25, _res(not_found_finely=["top"]), (0.27, 0.25)),  # its own top edge (1.0) lost as well
+        (0.86, _res(not_found_finely=["top"]), None),  # 0.86 - 1.0 < 0.85 * 0.27
+        (0.86, ONE_FACE, None),  # a profile: the one-profile test decides, not this
         (-0.5, LONE, None),  # the other's is lower still
-        (2.0, _res("edge not found along its length"), None),  # not measured
+        (0.86, _res("edge not found along its length"), None),  # not measured
     ],
 )
-def test_two_explanations_left_alike_by_the_fine_fits(alt_score, other, alike):
-    """The side's own explanation, credited with a foot (contrast 0.6: 1.0 of its score 1.27) that
-    the fine fit does not find, is left with 0.27; the other one, measured on its one edge, keeps its
-    score less what it lost the same way. At least 0.85 of the side's own: the two are alike, and the
-    side is ambiguous (where neither makes one profile)."""
-    sec = replace(_ambiguous(), ambiguous=None, score=1.27, runner_up=0.86, contrast={"top": 0.6, "foot": 0.6})
-    alt = replace(sec.alternative, score=alt_score, contrast={"top": 1.0})
+def test_two_explanations_left_alike_by_the_fine_fits(runner_up, other, alike):
+    """The side's own explanation (score 1.27), credited with a foot (contrast 0.6: 1.0 of its
+    score) that the fine fit does not find, is left with 0.27; the other one, the coarse runner-up
+    (its score the side's ``runner_up``, as :func:`formcheck.detect.crosssection.choose` makes it),
+    measured on its one edge, keeps its score less what it lost the same way. At least 0.85 of the
+    side's own: the two are alike, and the side is ambiguous (where neither makes one profile)."""
+    sec = replace(_ambiguous(), ambiguous=None, score=1.27, runner_up=runner_up, contrast={"top": 0.6, "foot": 0.6})
+    alt = replace(sec.alternative, score=runner_up, contrast={"top": 1.0})
+    assert alt.score <= sec.score  # the other is the runner-up: never above the side's own
     got = explanation.seen_alike(sec, UNFOUND, alt, other, 0.85)
     if alike is None:
         assert got is None
     else:
         assert got == pytest.approx(alike)
     assert explanation.seen_alike(sec, ONE_FACE, alt, LONE, 0.85) is None  # its own a profile
-    # nothing of its own left (a prior below zero, its only credited edges not found): alike whatever
-    # the other's, since a ratio of scores below zero says nothing
-    nothing = replace(sec, score=0.7)
-    assert explanation.seen_alike(nothing, UNFOUND, alt, LONE, 0.85) == pytest.approx((-0.3, alt_score))
+    # nothing of its own left (a placement prior below zero, its only credited edge not found):
+    # alike whatever the other's, since a ratio of scores below zero says nothing
+    nothing = replace(sec, score=0.9, runner_up=min(runner_up, 0.9))
+    alt_n = replace(alt, score=nothing.runner_up)
+    assert explanation.seen_alike(nothing, UNFOUND, alt_n, LONE, 0.85) == pytest.approx((-0.1, nothing.runner_up))
 
 
 def test_two_explanations_each_refuted_by_the_others_argument_leave_the_side_ambiguous(monkeypatch):

@@ -139,6 +139,7 @@ def test_render_md_has_its_sections(scored, tmp_path):
         "inspect_harris_s": (0.300, 0.280),
         "stages_s": {"detect (guided)": (0.05, 0.04)},
         "guided_substages_s": {"bands": 0.002},
+        "ratio_rounds": (1.05, 1.2, 1.41),
     }
     su = {"command": "formcheck inspect --help", "inspect_help_s": (0.30, 0.25), "inspect_imports_s": (0.50, 0.45)}
     acc = {"ideal": {"summary": summarize([_row("guided", 0.01)]), "cases": 1, "elapsed_s": 12.4}}
@@ -172,7 +173,10 @@ def test_render_md_has_its_sections(scored, tmp_path):
         "### Photoreal scenes from another renderer: `tiny`",
         "### Validation run, full: 2401 cases, 10.0 min on 2 processes",
     ]
-    assert "Ratio inspect / imread: **1.20** (requirement: at most 1.5)." in lines
+    assert (
+        "Ratio inspect / imread: **1.20** (requirement: at most 1.5). Round by round: median 1.20, 10-90 % 1.05-1.41."
+        in lines
+    )
     assert "| `cv2.imread` (colour, the reference) | 100.0 ms (min 90.0) |" in lines
     assert "| detect (guided) | 50.0 ms (min 40.0) |" in lines and "| bands | 2.0 ms |" in lines
     assert "- `formcheck inspect --help`: 300.0 ms (min 250.0);" in lines
@@ -205,3 +209,18 @@ def test_ratios_come_from_runs_taken_in_turns():
     got = _in_turns({k: (lambda k=k: calls.append(k)) for k in "abc"}, 4)
     assert calls == [*"abc", *"bca", *"cab", *"abc"]  # each round starts one later
     assert set(got) == set("abc") and all(0.0 <= lo <= med for med, lo in got.values())
+
+
+def test_round_ratios_are_each_rounds_own():
+    """The ratio of each round's two times, not of the medians: 10th, 50th and 90th percentiles."""
+    from formcheck.devtools.bench import _in_turns, _round_ratios
+
+    rounds: dict = {}
+    got = _in_turns({"imread": lambda: None, "inspect": lambda: None}, 3, rounds)
+    assert set(rounds) == {"imread", "inspect"} and all(len(v) == 3 for v in rounds.values())
+    assert got["imread"][0] == sorted(rounds["imread"])[1]
+    # a slow round of the reference (the machine's state) moves the median ratio less than the medians'
+    r = {"imread": [0.05, 0.05, 0.05, 0.05, 0.07], "inspect": [0.08, 0.08, 0.08, 0.08, 0.1]}
+    lo, med, hi = _round_ratios(r)
+    assert med == pytest.approx(1.6) and lo <= med <= hi and hi == pytest.approx(1.6)
+    assert lo == pytest.approx(0.1 / 0.07 + 0.4 * (1.6 - 0.1 / 0.07))

@@ -37,11 +37,12 @@ from .shapes_protocol import ShapeSpec, shape_cases, summarize_shapes
 SHAPE_CASES = 20
 
 
-def _in_turns(fns: dict, n: int) -> dict:
+def _in_turns(fns: dict, n: int, rounds: dict | None = None) -> dict:
     """``(median, min)`` of each function, timed in turns, round after round: all see the same state
     of a shared machine (its load and the cost of fresh memory drift by tens of percent over a run),
     so their ratios and sums hold where times taken one block after the other do not. Each round
-    starts one function later, so that none always follows the same other."""
+    starts one function later, so that none always follows the same other. ``rounds``, when given,
+    receives each function's times (s), round by round."""
     ts: dict = {k: [] for k in fns}
     keys = list(fns)
     for r in range(n):
@@ -49,7 +50,17 @@ def _in_turns(fns: dict, n: int) -> dict:
             t = time.perf_counter()
             fns[k]()
             ts[k].append(time.perf_counter() - t)
+    if rounds is not None:
+        rounds.update(ts)
     return {k: (statistics.median(v), min(v)) for k, v in ts.items()}
+
+
+def _round_ratios(rounds: dict, num: str = "inspect", den: str = "imread") -> tuple[float, float, float]:
+    """The ratio ``num / den`` of each round's two times (taken one after the other, in one state of
+    the machine): its 10th, 50th and 90th percentiles."""
+    r = sorted(a / b for a, b in zip(rounds[num], rounds[den]))
+    q = statistics.quantiles(r, n=10, method="inclusive") if len(r) > 1 else [r[0]] * 9
+    return q[0], statistics.median(r), q[-1]
 
 
 def _median_time(fn, n):
@@ -93,6 +104,7 @@ def speed(kind: str, repeats: int) -> dict:
         "of which the plan (no pixel; made while the image decodes)": lambda: guided_plan(cam, d),
         "deviations + uncertainty + verdict": lambda: build_report(d, cam, det, Tolerances()),
     }
+    rounds: dict = {}
     got = _in_turns(
         {
             "imread": lambda: cv2.imread(str(img_path)),
@@ -100,8 +112,10 @@ def speed(kind: str, repeats: int) -> dict:
             **stages,
         },
         repeats,
+        rounds,
     )
     out["imread_s"], out["inspect_s"] = got["imread"], got["inspect"]
+    out["ratio_rounds"] = _round_ratios(rounds)
     st = {k: got[k] for k in stages}
     out["inspect_harris_s"] = _median_time(
         lambda: inspect(img_path, tmp / "design.json", tmp / "camera.yaml", detector="harris", command="bench"),
@@ -159,18 +173,21 @@ def pallet_speed(repeats: int) -> dict:
     fio.write_camera(tmp / "camera.yaml", cam)
     fio.write_json(tmp / "pallet.json", pallet.to_dict())
     res = inspect(img_path, tmp / "pallet.json", tmp / "camera.yaml", command="bench")
+    rounds: dict = {}
     got = _in_turns(
         {
             "imread": lambda: cv2.imread(str(img_path)),
             "inspect": lambda: inspect(img_path, tmp / "pallet.json", tmp / "camera.yaml", command="bench"),
         },
         max(3, repeats // 2),
+        rounds,
     )
     return {
         "image": f"4000x3000 JPEG q90, {len(pallet.elements)} elements with "
         f"{sum(len(e.openings) for e in pallet.elements)} openings (ideal scene)",
         "imread_s": got["imread"],
         "inspect_s": got["inspect"],
+        "ratio_rounds": _round_ratios(rounds),
         "verdicts": ", ".join(f"{e['id']} {e['verdict']}" for e in res.report["elements"]),
     }
 

@@ -82,7 +82,8 @@ def _speed_md(sp: dict) -> list:
         f"| `formcheck.inspect`, guided, decode included, overlay excluded | {_fmt_s(sp['inspect_s'])} |",
         f"| `formcheck.inspect`, harris baseline | {_fmt_s(sp['inspect_harris_s'])} |",
         "",
-        f"Ratio inspect / imread: **{sp['inspect_s'][0] / sp['imread_s'][0]:.2f}** (requirement: at most 1.5).",
+        f"Ratio inspect / imread: **{sp['inspect_s'][0] / sp['imread_s'][0]:.2f}** (requirement: at most 1.5)."
+        + _rounds_note(sp, 2),
         "",
         "Stages of the guided inspection, timed in turns with the two above (inside `inspect` the detector's "
         "plan is made while the image decodes, in another thread, so these overlap there):",
@@ -99,6 +100,16 @@ def _speed_md(sp: dict) -> list:
     return L + [""]
 
 
+def _rounds_note(sp: dict, digits: int) -> str:
+    """The spread of the ratio over the rounds (each round's two times taken one after the other),
+    where the benchmark recorded it: the reference's own time drifts with the machine's state."""
+    r = sp.get("ratio_rounds")
+    if not r:
+        return ""
+    lo, med, hi = (f"{x:.{digits}f}" for x in r)
+    return f" Round by round: median {med}, 10-90 % {lo}-{hi}."
+
+
 def _pallet_md(pa: dict | None) -> list:
     if not pa:
         return []
@@ -112,8 +123,9 @@ def _pallet_md(pa: dict | None) -> list:
         f"| `cv2.imread` (colour, the reference) | {_fmt_s(pa['imread_s'])} |",
         f"| `formcheck.inspect`, guided, every element | {_fmt_s(pa['inspect_s'])} |",
         "",
-        f"Ratio inspect / imread: **{pa['inspect_s'][0] / pa['imread_s'][0]:.1f}** (requirement: at most 3). "
-        f"Verdicts: {pa['verdicts']}.",
+        f"Ratio inspect / imread: **{pa['inspect_s'][0] / pa['imread_s'][0]:.1f}** (requirement: at most 3)."
+        + _rounds_note(pa, 1)
+        + f" Verdicts: {pa['verdicts']}.",
         "",
     ]
 
