@@ -151,3 +151,36 @@ def test_a_side_seen_by_one_edge_of_a_dark_band_is_not_measured_on_the_wrong_one
 
     row = run_case((ValidationSpec(scene="realistic", detectors=("guided",)), 1198, grid()[1198]))[0]
     assert not row["measured"] or abs(row["err_dh_mm"]) <= row["U_dh_mm"], row
+
+
+def _protocol_case(seed: int, offsets_mm: tuple):
+    """A case of ``validate --scene realistic``'s rectangles (its own profile height, tilted camera,
+    lens distortion and placement, seeded), with the given side offsets (mm)."""
+    from formcheck.devtools.protocol import ValidationSpec, _realistic_setup
+
+    d, cam, placement = _realistic_setup(ValidationSpec(scene="realistic"), seed)
+    sc = generate(
+        d,
+        cam,
+        Deviations(offsets_mm=offsets_mm, placement_mm=placement),
+        options=SceneOptions(kind="realistic", seed=seed),
+    )
+    return sc, d, cam
+
+
+@pytest.mark.parametrize("offsets_mm", [(8.0, 0.0, 0.0, 0.0), (0.0, 0.0, 8.0, 0.0), (0.0, 0.0, 0.0, 0.0)])
+def test_a_foot_on_the_border_of_the_profiles_shadow_never_passes_a_panel_8_mm_off(offsets_mm):
+    """Found by a survey of gross shuttering errors (a side 8, 30 or 60 mm off, 144 realistic
+    scenes): in seed 1000 the bottom profile's dark top over its dark face leaves its top edge
+    without contrast, and the profile's own soft shadow lies on the table before its foot. The fine
+    fit took the shadow's brighter border, 7 mm inside, for the foot, and measured the side on it
+    alone (U 0.24 mm): with the top or the bottom side 8 mm off, the height read 1 mm off and the
+    panel passed; with none off, it failed by 7 mm. The coarse search had seen a top edge there that
+    the fine fit did not find, and the foot stood 3.3 mm from where the coarse search put it: the side
+    is now not measured, and the panel never passes."""
+    sc, d, cam = _protocol_case(1000, offsets_mm)
+    r = formcheck.inspect(sc.image, d, cam)
+    assert r.verdict != "pass", r.reasons
+    bottom = r.to_dict()["sides"]["bottom"]
+    true_mm = sc.truth["sides"]["bottom"]["offset_mm"]
+    assert bottom["offset_mm"] is None or abs(bottom["offset_mm"] - true_mm) <= 2 * bottom["uncertainty"]["offset_mm"]

@@ -555,6 +555,53 @@ def test_a_side_carried_by_its_outer_edge_alone_needs_a_confirmed_width(monkeypa
 
 
 @pytest.mark.parametrize(
+    "contrast, score, top_fit, foot_mm, reason",
+    [
+        ({"top": 0.02, "foot": -0.9}, 1.5, None, 3.0, None),  # no top edge seen: the foot alone, well seen
+        ({"top": 0.02, "foot": -0.9}, 1.0, None, 0.0, "too weakly seen"),
+        ({"top": 0.6, "foot": -0.9}, 1.5, None, 1.0, None),  # where the coarse search put it
+        ({"top": 0.6, "foot": -0.9}, 1.5, None, 3.0, "+3.0 mm from where the coarse search put it"),
+        ({"top": 0.6, "foot": -0.9}, 1.5, "ragged", -3.0, "-3.0 mm from where the coarse search put it"),
+        ({"top": 0.6, "foot": -0.9}, 1.5, "clean", 0.0, None),  # both found: a face, measured on its top edge
+    ],
+)
+def test_a_foot_alone_does_not_carry_a_side_whose_seen_top_edge_the_fine_fit_misses(
+    monkeypatch, contrast, score, top_fit, foot_mm, reason
+):
+    """A side measured on its inner foot alone: where the cross-section is well seen. Where the coarse
+    search saw a top edge that the fine fit does not find, only where the foot stands where the
+    coarse search put it (within its step windows' inner end, 1.5 coarse steps: 2.25 mm here):
+    beyond, it is another edge on the table. The border of the profile's own shadow, 3.3 mm beyond
+    the coarse line and 7 mm inside the true foot, carried a realistic rectangle's side (U 0.24 mm),
+    and with its opposite side 8 mm off, the height passed (test_guided_realistic)."""
+    clean = {**_fit(1.0, 1e-4), "n": 380, "rms": 0.05, "off_line": None, "inliers": np.arange(400)}
+    foot = {**clean, "beta": np.array([1.0 + foot_mm - 1e-4 * 1500.0, 1e-4])}  # foot_mm off at the middle
+    fits = {"foot": Fit(U, U, foot, 0.0, 1.5)}
+    if top_fit == "clean":
+        fits["top"] = Fit(U, U, clean, -200.0, 1.5)
+    elif top_fit == "ragged":
+        fits["top"] = Fit(U, U, {**clean, "rms": 5.0}, -200.0, 1.5)
+    monkeypatch.setattr(side, "_fit_roles", lambda *a: fits)
+    monkeypatch.setattr(side, "local_effects", lambda cov, *a: (cov, []))
+    monkeypatch.setattr(side, "_height", lambda *a: None)  # a face of the design's height where both fit
+
+    class _Cam:
+        def project(self, pts):
+            return np.zeros((len(pts), 2))
+
+    img = type("Img", (), {"camera": _Cam()})()
+    pol = {r: (1 if c > 0 else -1) for r, c in contrast.items()}
+    sec = Section(Line(1.0, 1e-4, 1500.0), contrast, pol, score=score, width_mm=None)
+    band = Band(np.zeros(2), np.array([1.0, 0.0]), np.array([0.0, -1.0]), 3000.0)
+    r = side.measure_side(img, band, sec, (-40.0, 30.0), -200.0, 1.5, 1.5, None, GuidedParams())
+    if reason is None:
+        used = ["inner top edge"] if top_fit == "clean" else ["inner foot"]
+        assert r.reason is None and r.diag["edges_used"] == used, r.reason
+    else:
+        assert r.reason is not None and reason in r.reason, r.reason
+
+
+@pytest.mark.parametrize(
     "d_mm, foot_mm, measured",
     [(0.5, None, True), (6.0, None, False), (6.0, 0.3, True), (6.0, 4.0, False), (6.0, -4.0, False)],
 )

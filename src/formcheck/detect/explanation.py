@@ -7,12 +7,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .coarse import edge_weight
+from .coarse import edge_weight, step_windows_mm
 from .crosssection import ROLE_NAMES, Section
 
 __all__ = [
+    "FOOT_ALONE_SCORE",
     "SideResult",
     "face_hides",
+    "foot_alone_doubt",
     "foot_and_outer_agree",
     "foot_confirms_top",
     "not_one_profile",
@@ -23,6 +25,11 @@ __all__ = [
     "unfound_share",
     "whole_profile",
 ]
+
+
+#: A side carried by its inner foot alone needs a cross-section seen at least this well (about one
+#: and a half of its edges): the foot lies among magnets, grime and the profiles' shadows.
+FOOT_ALONE_SCORE = 1.2
 
 
 @dataclass(frozen=True)
@@ -46,6 +53,35 @@ class SideResult:
 def _clean(dg: dict) -> set:
     """The roles an explanation's fine fits found cleanly."""
     return set(dg.get("fits", {})) - set(dg.get("not_found_finely") or [])
+
+
+def foot_alone_doubt(sec: Section, roles, clean: dict, um: float, dv: float) -> str | None:
+    """Why a side's inner foot, the one of its edges the fine fits found cleanly (``clean``: role ->
+    :class:`~formcheck.detect.combine.Fit`, of the ``roles`` its cross-section ``sec`` credited),
+    cannot carry it alone, or None (``um``: the side's middle, mm; ``dv``: the coarse step, mm).
+
+    The foot lies among magnets, grime and the profiles' shadows. It carries a side only where the
+    cross-section is well seen (:data:`FOOT_ALONE_SCORE`), and, where the coarse search saw a top
+    edge that the fine fit does not find, only where the foot stands where the coarse search put it:
+    within its step windows' inner end (:func:`formcheck.detect.coarse.step_windows_mm`), inside which
+    the coarse step was measured. A foot beyond is another edge on the table: the border of the
+    profile's own soft shadow (brighter than the foot, and so the stronger step in linear light), a
+    plotter line."""
+    a = step_windows_mm(dv)[0]
+    stand = float(clean["foot"].fit["beta"] @ [1.0, um]) - sec.line.at(um) if sec.line is not None else 0.0
+    if "top" in roles and "top" not in clean and abs(stand) > a:
+        return (
+            f"only its inner foot was measured, {stand:+.1f} mm from where the coarse search put it (beyond its "
+            f"step windows' inner end, {a:.1f} mm), and the inner top edge the coarse search saw along it is not "
+            "found by the fine fit: the foot found may be another edge on the table (a shadow's border, a "
+            "plotter line); not measured"
+        )
+    if sec.score < FOOT_ALONE_SCORE:
+        return (
+            f"only its inner foot was measured, and the profile's cross-section is too weakly seen "
+            f"(score {sec.score:.2f}, needs {FOOT_ALONE_SCORE:g}) to trust it alone; not measured"
+        )
+    return None
 
 
 def foot_confirms_top(dg: dict, lim: float) -> bool:

@@ -13,13 +13,14 @@ from dataclasses import replace
 import numpy as np
 
 from ..geometry import to_3d
-from .bands import Band
+from .bands import Band, coarse_step_mm
 from .coarse import edge_weight
 from .combine import Fit, combine, edge_on_pull_px, fit_stats, local_effects, lone_check, profile_height, width_gap
 from .crosssection import ROLE_NAMES, Section
 from .explanation import (
     SideResult,
     face_hides,
+    foot_alone_doubt,
     not_one_profile,
     off_the_width,
     one_profile,
@@ -31,11 +32,6 @@ from .params import GuidedParams
 from .subpixel import FineImage, fine_halfwidth_mm, fine_two_pass, fit_problem
 
 __all__ = ["SideResult", "ambiguity", "measure_side"]
-
-
-#: A side carried by its inner foot alone needs a cross-section seen at least this well (about one
-#: and a half of its edges): the foot lies among magnets, grime and the profiles' shadows.
-FOOT_ALONE_SCORE = 1.2
 
 
 def measure_side(
@@ -245,12 +241,9 @@ def _measure_section(img, band, sec: Section, face, z, gsd, gsd_foot, width, p: 
     if why is not None:
         return SideResult(why, diag=d)
     role = next(r for r in ("top", "outer", "foot") if r in clean)  # the foot, among magnets and grime, last
-    if role == "foot" and sec.score < FOOT_ALONE_SCORE:
-        return SideResult(
-            f"only its inner foot was measured, and the profile's cross-section is too weakly seen "
-            f"(score {sec.score:.2f}, needs {FOOT_ALONE_SCORE:g}) to trust it alone; not measured",
-            diag=d,
-        )
+    why = foot_alone_doubt(sec, roles, clean, um, coarse_step_mm(gsd)) if role == "foot" else None
+    if why is not None:
+        return SideResult(why, diag=d)
     f = fits[role]
     beta, cov, fit, used = combine(role, f.fit, clean, width, um)
     if used == ["outer"] and width is not None and len(width) > 3 and not width[3]:
