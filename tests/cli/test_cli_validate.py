@@ -109,7 +109,12 @@ def test_validate_force_replaces(tmp_path, monkeypatch):
         (["--detector", "magic"], "Invalid value for '--detector': 'magic' is not one of 'guided', 'harris', 'both'."),
         (
             ["--scene", "photo"],
-            "Invalid value for '--scene': 'photo' is not one of 'ideal', 'realistic', 'shapes', 'shapes-realistic'.",
+            "Invalid value for '--scene': 'photo' is not one of 'ideal', 'realistic', 'shapes', 'shapes-realistic', "
+            "'gross'.",
+        ),
+        (
+            ["--scene", "gross", "--detector", "harris"],
+            "Invalid value for '--detector': --scene gross is inspected with the guided detector only",
         ),
         (["--image-size", "abc"], "Invalid value: image size: expected WIDTHxHEIGHT in pixels, got 'abc'"),
         (["--image-size", "10x10"], "Invalid value: image size: between 64x64 and 60 megapixels"),
@@ -120,3 +125,16 @@ def test_validate_usage_errors_are_one_whole_line(tmp_path, args, message):
     assert r.exit_code == 2
     assert r.output == f"formcheck: error: {message} (see 'formcheck validate --help')\n"
     assert not (tmp_path / "v").exists()
+
+
+def test_a_gross_run_prints_its_verdicts_and_false_passes(tmp_path):
+    """``--scene gross``: panels with one side set grossly off; the table gives their verdicts by
+    offset and the false passes (none may pass), the files their rows."""
+    out = tmp_path / "g"
+    r = run("validate", "--scene", "gross", "--subset", "2", "--jobs", "1", "--out", out)
+    assert r.exit_code == 0, r.output
+    assert "false passes: 0 of 2" in r.output
+    rows = list(csv.DictReader((out / "results.csv").open()))
+    assert len(rows) == 2 and all(row["verdict"] in ("fail", "inconclusive") for row in rows)
+    summary = json.loads((out / "results.json").read_text())
+    assert summary["spec"]["scene"] == "gross" and summary["summary"]["false_passes"] == []

@@ -13,6 +13,7 @@ from pathlib import Path
 import click
 
 from .. import files as fio
+from ..devtools.gross_protocol import GrossSpec, gross_cases, gross_table_text, summarize_gross
 from ..devtools.protocol import ValidationSpec, run_cases, subset, summarize, table_text
 from ..devtools.shapes_protocol import ShapeSpec, shape_cases, shapes_table_text, summarize_shapes
 from . import run_guarded
@@ -32,6 +33,14 @@ def _plan(scene: str, detector: str | None, subset_n, image_size, seed):
         shapes = ShapeSpec(kind="realistic" if scene == "shapes-realistic" else "ideal", image_size=size, seed=seed)
         js = {**dataclasses.asdict(shapes), "scene": scene, "image_size": list(size), "detectors": ["guided"]}
         return shapes, shape_cases(subset_n, seed), summarize_shapes, shapes_table_text, js
+    if scene == "gross":
+        if detector not in (None, "guided"):
+            raise click.BadParameter(
+                "--scene gross is inspected with the guided detector only", param_hint="'--detector'"
+            )
+        gross = GrossSpec(image_size=size, seed=seed)
+        js = {**dataclasses.asdict(gross), "scene": scene, "image_size": list(size), "detectors": ["guided"]}
+        return gross, gross_cases(subset_n, seed), summarize_gross, gross_table_text, js
     dets = ("guided", "harris") if detector in (None, "both") else (detector,)
     spec = ValidationSpec(scene=scene, image_size=size, detectors=dets, seed=seed)
     return spec, subset(subset_n, seed), summarize, table_text, {**spec.__dict__, "image_size": list(spec.image_size)}
@@ -50,16 +59,18 @@ def _plan(scene: str, detector: str | None, subset_n, image_size, seed):
     "--detector",
     type=click.Choice(["guided", "harris", "both"]),
     default=None,
-    help="Detector(s) to run [default: both; guided for --scene shapes and shapes-realistic].",
+    help="Detector(s) to run [default: both; guided for --scene shapes, shapes-realistic and gross].",
 )
 @click.option(
     "--scene",
-    type=click.Choice(["ideal", "realistic", "shapes", "shapes-realistic"]),
+    type=click.Choice(["ideal", "realistic", "shapes", "shapes-realistic", "gross"]),
     default="ideal",
     show_default=True,
     help="ideal/realistic: the paper's 2401 rectangles; shapes: polygons, polygonal and round openings, "
     "pallets of several elements (40 ideal scenes, random deviations); shapes-realistic: the same 40 "
-    "cases rendered realistic (sRGB JPEG, finishes, fixed edge, magnets, dirt, shadows).",
+    "cases rendered realistic (sRGB JPEG, finishes, fixed edge, magnets, dirt, shadows); gross: 144 "
+    "realistic rectangles with one side set 8, 30 or 60 mm off either way, every one out of tolerance "
+    "(its false passes).",
 )
 @click.option(
     "--subset",
@@ -80,7 +91,8 @@ def validate(outdir, detector, scene, subset_n, image_size, jobs, seed, force):
     Errors: width/height in mm, orientations in degrees. With --scene shapes (or
     shapes-realistic): every side, extent, opening and circle of issue 10's shapes against the
     truth, the fraction of errors within their U, the straight sides on another edge, and the
-    verdicts against the truth (false passes).
+    verdicts against the truth (false passes). With --scene gross: the verdicts of panels with one
+    side set grossly off (each a fail or inconclusive, never a pass) and that side's errors.
     """
 
     def run():

@@ -79,7 +79,7 @@ def subset(n: int | None, seed: int) -> list[tuple[int, tuple]]:
     return [cases[i] for i in sorted(idx)]
 
 
-def run_cases(spec: ValidationSpec | ShapeSpec, cases: list, jobs: int | None = None, progress=None) -> list[dict]:
+def run_cases(spec, cases: list, jobs: int | None = None, progress=None) -> list[dict]:
     """Every case's rows (:func:`run_case`), on ``jobs`` worker processes (default: all cores);
     ``progress(k)`` is called as cases finish, in order."""
     tasks = [(spec, i, c) for i, c in cases]
@@ -164,6 +164,10 @@ def run_case(args) -> list[dict]:
     :func:`run_shape_case`)."""
     if isinstance(args[0], ShapeSpec):
         return run_shape_case(*args)
+    from .gross_protocol import GrossSpec, run_gross_case  # it builds on this module's scenes
+
+    if isinstance(args[0], GrossSpec):
+        return run_gross_case(*args)
     spec, index, (dol, dor, dw, dh) = args
 
     d, cam = _setup(spec)
