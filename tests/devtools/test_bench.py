@@ -224,3 +224,36 @@ def test_round_ratios_are_each_rounds_own():
     lo, med, hi = _round_ratios(r)
     assert med == pytest.approx(1.6) and lo <= med <= hi and hi == pytest.approx(1.6)
     assert lo == pytest.approx(0.1 / 0.07 + 0.4 * (1.6 - 0.1 / 0.07))
+
+
+def test_the_page_has_the_gross_errors_false_passes():
+    from formcheck.devtools.gross_protocol import summarize_gross
+
+    rows = [
+        {
+            "case": k,
+            "scene": 0,
+            "side": "top",
+            "offset_mm": off,
+            "verdict": v,
+            "side_measured": False,
+            "side_error_mm": None,
+            "side_U_mm": None,
+        }
+        for k, (off, v) in enumerate([(8.0, "fail"), (-60.0, "inconclusive")])
+    ]
+    sp = {
+        "image": "x",
+        "imread_s": (0.1, 0.1),
+        "inspect_s": (0.12, 0.11),
+        "inspect_harris_s": (0.3, 0.28),
+        "stages_s": {},
+    }
+    su = {"command": "formcheck inspect --help", "inspect_help_s": (0.3, 0.25), "inspect_imports_s": (0.5, 0.45)}
+    gross = {"summary": summarize_gross(rows), "cases": 2, "elapsed_s": 3.0}
+    md = render_md(sp, su, {}, {}, gross=gross)
+    lines = md.splitlines()
+    assert "## Gross errors: false passes" in lines
+    assert "### 2 realistic rectangles, one side set off (3 s)" in lines
+    assert "false passes: 0 of 2" in lines
+    assert render_md(sp, su, {}, {}).count("Gross errors") == 0  # not run: no section

@@ -29,6 +29,7 @@ from ..report import build_report
 from ..synth import Deviations, SceneOptions, default_camera, generate
 from ..synth.generate import generate_pallet
 from .benchpage import _kept_sections, render_md
+from .gross_protocol import GrossSpec, gross_cases, summarize_gross
 from .photoreal import photoreal
 from .protocol import ValidationSpec, run_cases, subset, summarize
 from .shapes_protocol import ShapeSpec, shape_cases, summarize_shapes
@@ -229,6 +230,14 @@ def shapes_accuracy(kind: Literal["ideal", "realistic"], n: int) -> dict:
     return {"summary": summarize_shapes(rows), "cases": len(cases), "elapsed_s": time.perf_counter() - t}
 
 
+def gross_errors() -> dict:
+    """The gross-error protocol (``validate --scene gross``), all its cases, on all cores."""
+    cases = gross_cases(None, 0)
+    t = time.perf_counter()
+    rows = run_cases(GrossSpec(), cases)
+    return {"summary": summarize_gross(rows), "cases": len(cases), "elapsed_s": time.perf_counter() - t}
+
+
 #: The photoreal scene sets beside the repository (``../shared/scenes``), when present.
 DEFAULT_SCENES = Path(__file__).resolve().parents[4] / "shared" / "scenes"
 
@@ -279,9 +288,13 @@ def main(out, repeats, accuracy_cases, validation, skip_accuracy, scenes):
         for kind in ("ideal", "realistic"):
             shapes[kind] = shapes_accuracy(kind, SHAPE_CASES)
             click.echo(f"shapes {kind}: done", err=True)
+    gross = None
+    if not skip_accuracy:
+        gross = gross_errors()
+        click.echo("gross errors: done", err=True)
     photo = {name: photoreal(Path(scenes) / name) for name in ("dev_factory", "dev_ideal")}
     old = Path(out).read_text() if Path(out).exists() else ""
-    text = render_md(sp, su, acc, vals, photo, pa, keep=_kept_sections(old), shapes=shapes)
+    text = render_md(sp, su, acc, vals, photo, pa, keep=_kept_sections(old), shapes=shapes, gross=gross)
     Path(out).parent.mkdir(parents=True, exist_ok=True)
     Path(out).write_text(text)
     click.echo(text)

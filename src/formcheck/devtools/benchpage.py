@@ -13,6 +13,7 @@ import cv2
 import numpy as np
 
 from .. import __version__
+from .gross_protocol import gross_table_text
 from .protocol import table_text
 from .shapes_protocol import N_SHAPE_CASES, shapes_table_text
 
@@ -32,11 +33,13 @@ def render_md(
     pallet: dict | None = None,
     keep: str = "",
     shapes: dict | None = None,
+    gross: dict | None = None,
 ) -> str:
     """The benchmarks page: speed (one panel, and a pallet of elements), start-up, accuracy on
     generated scenes (rectangles, and issue 10's shapes) and photoreal scenes, validation runs;
     ``keep``: sections written by other commands (the station's), kept as they are."""
     L = _speed_md(sp) + _pallet_md(pallet) + _startup_md(su) + _accuracy_md(acc) + _shapes_md(shapes)
+    L += _gross_md(gross)
     L += _photoreal_md(photo)
     for name, path in validations.items():
         data = json.loads(Path(path).read_text())
@@ -207,6 +210,22 @@ def _shapes_md(shapes: dict | None) -> list:
             "",
         ]
     return L
+
+
+def _gross_md(gross: dict | None) -> list:
+    if not gross:
+        return []
+    return [
+        "## Gross errors: false passes",
+        "",
+        *_table_block(
+            f"### {gross['cases']} realistic rectangles, one side set off ({gross['elapsed_s']:.0f} s)",
+            gross_table_text(gross["summary"]),
+            "`formcheck validate --scene gross`: 6 realistic rectangles of `--scene realistic`, each side in turn "
+            "set 60, 30 or 8 mm off, outward or inward; every panel is out of tolerance, so each must fail or be "
+            "inconclusive, and a pass is a false pass.",
+        ),
+    ]
 
 
 def _photoreal_md(photo: dict | None) -> list:
