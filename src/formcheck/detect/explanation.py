@@ -68,7 +68,9 @@ def foot_alone_doubt(sec: Section, roles, clean: dict, um: float, dv: float) -> 
     profile's own soft shadow (brighter than the foot, and so the stronger step in linear light), a
     plotter line."""
     a = step_windows_mm(dv)[0]
-    stand = float(clean["foot"].fit["beta"] @ [1.0, um]) - sec.line.at(um) if sec.line is not None else 0.0
+    if sec.line is None:  # a bug: only a section with its line is measured finely
+        raise RuntimeError("foot_alone_doubt: the side's cross-section has no line")
+    stand = float(clean["foot"].fit["beta"] @ [1.0, um]) - sec.line.at(um)
     if "top" in roles and "top" not in clean and abs(stand) > a:
         return (
             f"only its inner foot was measured, {stand:+.1f} mm from where the coarse search put it (beyond its "

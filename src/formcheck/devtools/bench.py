@@ -213,29 +213,26 @@ def startup(repeats: int) -> dict:
     }
 
 
-def accuracy(scene: str, n: int, image_size=(2592, 1944)) -> dict:
-    """The protocol's summary on ``n`` cases (seed 0) of ``scene``, on all cores."""
-    spec = ValidationSpec(scene=scene, image_size=image_size)
-    cases = subset(n, 0)
+def _protocol_run(spec, cases: list, summarize_fn) -> dict:
+    """A protocol's ``cases`` run on all cores: their summary, how many, and how long (s)."""
     t = time.perf_counter()
     rows = run_cases(spec, cases)
-    return {"summary": summarize(rows), "cases": len(cases), "elapsed_s": time.perf_counter() - t}
+    return {"summary": summarize_fn(rows), "cases": len(cases), "elapsed_s": time.perf_counter() - t}
+
+
+def accuracy(scene: str, n: int, image_size=(2592, 1944)) -> dict:
+    """The protocol's summary on ``n`` cases (seed 0) of ``scene``, on all cores."""
+    return _protocol_run(ValidationSpec(scene=scene, image_size=image_size), subset(n, 0), summarize)
 
 
 def shapes_accuracy(kind: Literal["ideal", "realistic"], n: int) -> dict:
     """Issue 10's shapes protocol (``validate --scene shapes``, of ``kind`` scenes) on ``n`` cases, on all cores."""
-    cases = shape_cases(n, 0)
-    t = time.perf_counter()
-    rows = run_cases(ShapeSpec(kind=kind), cases)
-    return {"summary": summarize_shapes(rows), "cases": len(cases), "elapsed_s": time.perf_counter() - t}
+    return _protocol_run(ShapeSpec(kind=kind), shape_cases(n, 0), summarize_shapes)
 
 
 def gross_errors() -> dict:
     """The gross-error protocol (``validate --scene gross``), all its cases, on all cores."""
-    cases = gross_cases(None, 0)
-    t = time.perf_counter()
-    rows = run_cases(GrossSpec(), cases)
-    return {"summary": summarize_gross(rows), "cases": len(cases), "elapsed_s": time.perf_counter() - t}
+    return _protocol_run(GrossSpec(), gross_cases(None, 0), summarize_gross)
 
 
 #: The photoreal scene sets beside the repository (``../shared/scenes``), when present.

@@ -17,6 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..design import SIDE_NAMES
 from ..detect import get_detector
 from ..measure import Tolerances
 from ..report import build_report
@@ -37,7 +38,6 @@ __all__ = [
 GROSS_OFFSETS_MM = (-60.0, -30.0, -8.0, 8.0, 30.0, 60.0)
 #: Scenes of the full protocol; each is run with every side and offset.
 N_GROSS_SCENES = 6
-_SIDES = ("top", "right", "bottom", "left")
 
 
 @dataclass(frozen=True)
@@ -51,7 +51,7 @@ class GrossSpec:
 def gross_cases(n: int | None, seed: int) -> list[tuple[int, tuple[int, int, float]]]:
     """``(index, (scene, side, offset_mm))`` of the protocol: all ``N_GROSS_SCENES`` × 4 sides × the
     offsets, or ``n`` of them drawn without replacement (seeded), in order."""
-    cases = [(s, k, off) for s in range(N_GROSS_SCENES) for k in range(len(_SIDES)) for off in GROSS_OFFSETS_MM]
+    cases = [(s, k, off) for s in range(N_GROSS_SCENES) for k in range(len(SIDE_NAMES)) for off in GROSS_OFFSETS_MM]
     out = list(enumerate(cases))
     if n is None:
         return out
@@ -76,15 +76,15 @@ def run_gross_case(spec: GrossSpec, index: int, case: tuple[int, int, float]) ->
     )
     det = get_detector("guided")(sc.image, cam, d)
     rep = build_report(d, cam, det, Tolerances()).to_dict()
-    side = (rep.get("sides") or {}).get(_SIDES[k]) or {}
+    side = (rep.get("sides") or {}).get(SIDE_NAMES[k]) or {}
     measured = side.get("offset_mm")
     U = (side.get("uncertainty") or {}).get("offset_mm")
-    truth = sc.truth["sides"][_SIDES[k]]["offset_mm"]
+    truth = sc.truth["sides"][SIDE_NAMES[k]]["offset_mm"]
     return [
         {
             "case": index,
             "scene": scene,
-            "side": _SIDES[k],
+            "side": SIDE_NAMES[k],
             "offset_mm": off,
             "verdict": rep["verdict"],
             "side_measured": measured is not None,
