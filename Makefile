@@ -6,8 +6,12 @@ STAMP := $(VENV)/.installed
 
 .PHONY: install demo test lint fuzz bench validate clean system-deps station-bench station-shots
 
-$(STAMP): pyproject.toml setup.py src/formcheck/detect/_kernels.pyx
+$(STAMP): pyproject.toml setup.py src/formcheck/detect/_kernels.pyx src/formcheck/imaging/_jpegrows.pyx
 	@command -v cc >/dev/null || { echo "the install compiles formcheck's inner loops: it needs a C compiler (apt-get install gcc)"; exit 1; }
+	@# the row-by-row JPEG decoder links the machine's libjpeg-turbo; without its header JPEGs decode whole first
+	@test -f /usr/include/jpeglib.h || { if [ "$$(id -u)" = 0 ]; then echo "installing libjpeg62-turbo-dev"; \
+	  apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends libjpeg62-turbo-dev; \
+	  else echo "note: no jpeglib.h (apt-get install libjpeg62-turbo-dev): JPEG images will decode whole before they are measured"; fi; }
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/pip install --quiet --upgrade pip
 	$(BIN)/pip install --quiet -e ".[test]"
@@ -68,4 +72,4 @@ station-shots: $(STAMP) system-deps
 
 clean:
 	rm -rf $(VENV) demo-output bench-output validate-output build
-	rm -f src/formcheck/detect/_kernels.c src/formcheck/detect/_kernels.*.so
+	rm -f src/formcheck/detect/_kernels.c src/formcheck/detect/_kernels.*.so src/formcheck/imaging/_jpegrows.c src/formcheck/imaging/_jpegrows.*.so

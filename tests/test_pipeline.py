@@ -162,3 +162,40 @@ def test_the_plan_made_while_decoding_changes_nothing(tmp_path, monkeypatch, ide
         for side, s in planned["sides"].items():
             assert r["sides"][side]["offset_mm"] == s["offset_mm"]
             assert r["sides"][side]["uncertainty"] == s["uncertainty"]
+
+
+def test_a_jpeg_measured_while_it_decodes_gives_the_report_of_one_decoded_whole(tmp_path, monkeypatch, design, camera):
+    """The guided detector starts on the rows decoded so far (:class:`formcheck.files.ImageReading`):
+    the same report as with the image decoded whole first, and as with the decoded array."""
+    import cv2
+
+    import formcheck.pipeline as pl
+
+    sc = generate(
+        design, camera, Deviations(offsets_mm=(1.0, 0.0, -1.5, 0.0)), options=SceneOptions(kind="realistic", seed=3)
+    )
+    p = write_scene(sc, tmp_path / "s", force=False)
+    jpg = tmp_path / "scene.jpg"
+    jpg.write_bytes(cv2.imencode(".jpg", sc.image, [cv2.IMWRITE_JPEG_QUALITY, 90])[1].tobytes())
+    assert formcheck.files.ImageReading(jpg).rows is not None  # this JPEG does decode row by row
+
+    def report(image):
+        r = formcheck.inspect(image, p["design"], p["camera"]).to_dict()
+        r.pop("provenance")
+        return r
+
+    rows = report(jpg)
+    monkeypatch.setattr(pl, "reads_rows", lambda name: False)
+    assert report(jpg) == rows
+    assert report(formcheck.files.read_image(jpg)) == rows
+
+
+def test_a_blank_image_is_inconclusive_and_says_so(tmp_path, design, camera):
+    import cv2
+
+    p = write_scene(generate(design, camera, Deviations()), tmp_path / "s", force=False)
+    for name in ("blank.jpg", "blank.png"):
+        cv2.imwrite(str(tmp_path / name), np.full(camera.image_size[::-1], 117, np.uint8))
+        r = formcheck.inspect(tmp_path / name, p["design"], p["camera"]).to_dict()
+        assert r["verdict"] == "inconclusive", name
+        assert "the image is blank (no contrast at all)" in json.dumps(r), name

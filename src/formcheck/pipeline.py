@@ -21,7 +21,7 @@ from . import __version__
 from . import files as fio
 from .camera import Camera, physical_problem
 from .design import Design, Pallet, edge_height_mm, pallet_from_dict
-from .detect import Detection, check_detector_params, get_detector, get_planner
+from .detect import Detection, check_detector_params, get_detector, get_planner, reads_rows
 from .errors import CameraError, ImageError, InputError
 from .geometry import to_3d
 from .imaging.preprocess import to_gray
@@ -86,10 +86,16 @@ def _outside(camera: Camera, element: Design, W: int, H: int) -> str | None:
     return f"element {element.panel_id} lies partly outside the image (corners {names})"
 
 
-def load_inputs(image, design, camera, grayscale: bool = True, pallet_frame=None, while_decoding=None):
-    """Resolve paths or objects into (gray image, Pallet, Camera, input hashes); a plant's design
-    file is read with ``pallet_frame`` (:func:`formcheck.files.read_pallet`). ``while_decoding(pallet,
-    camera)`` is called while the image's pixels decode (work that needs none of them)."""
+def load_inputs(
+    image, design, camera, grayscale: bool = True, pallet_frame=None, while_decoding=None, progressive: bool = False
+):
+    """Resolve paths or objects into (gray image, Pallet, Camera, input hashes, pending); a plant's
+    design file is read with ``pallet_frame`` (:func:`formcheck.files.read_pallet`).
+    ``while_decoding(pallet, camera)`` is called while the image's pixels decode (work that needs
+    none of them). ``pending`` is None, or with ``progressive`` for an image file that decodes row
+    by row, its :class:`~formcheck.files.ImageReading`: the gray image is then still being filled
+    (``pending.ready(n)`` waits for its first n rows, ``pending.finish()`` for all, and raises the
+    image's errors: it must be called)."""
     # the image first in the report; it is read last, when its size can be checked
     hashes: dict[str, Any] = {"image": None}
     if not isinstance(image, (str, Path, np.ndarray)):
@@ -126,16 +132,22 @@ def load_inputs(image, design, camera, grayscale: bool = True, pallet_frame=None
         }
     else:
         raise InputError(f"camera must be a path or a Camera, got {type(camera).__name__}")
+    pending = None
     if isinstance(image, (str, Path)):
         info: dict[str, Any] = {}
         # the header's size is checked against the camera file before any pixel is decoded
-        img, digest = fio.read_image_hashed(
+        reading = fio.ImageReading(
             image,
             grayscale=grayscale,
             check_size=lambda W, H: check_size(W, H, cam),
             info=info,
             meanwhile=None if while_decoding is None else lambda: while_decoding(des, cam),
         )
+        if progressive and reading.rows is not None:
+            img, pending = reading.rows, reading
+        else:
+            img = reading.finish()
+        digest = reading.sha256
         hashes["image"] = {
             "path": str(image),
             "sha256": digest,
@@ -151,7 +163,7 @@ def load_inputs(image, design, camera, grayscale: bool = True, pallet_frame=None
     if while_decoding is not None and not isinstance(image, (str, Path)):  # an array: nothing to wait for
         while_decoding(des, cam)
     gray = to_gray(img)
-    return gray, des, cam, hashes
+    return gray, des, cam, hashes, pending
 
 
 def _array_hash(a: np.ndarray) -> str:
@@ -212,29 +224,50 @@ def inspect(
     # what can be checked without reading a file is checked first: nothing runs on a bad option
     detect, detector_params, tolerances, markers = _checked_options(detector, detector_params, tolerances, markers)
     plans = _Plans(get_planner(detector) if markers is None else None, detector_params)  # markers re-pose
-    gray, des, cam, hashes = load_inputs(image, design, camera, pallet_frame=pallet_frame, while_decoding=plans.make)
+    # the detector may start on the rows decoded so far (the markers' search reads the whole image)
+    progressive = markers is None and reads_rows(detector)
+    gray, des, cam, hashes, pending = load_inputs(
+        image, design, camera, pallet_frame=pallet_frame, while_decoding=plans.make, progressive=progressive
+    )
     hashes.update(extra_hashes or {})
-    tol = tolerances or Tolerances()
+    try:
+        dets, registration, cam, unmeasurable = _detect_all(
+            gray, des, cam, hashes, detect, detector, detector_params, markers, camera_moves, plans, pending
+        )
+    finally:
+        if pending is not None:  # every row final, and the image's errors raised before any other
+            pending.finish()
+    sub = gray[::16, ::16]
+    if int(sub.max()) - int(sub.min()) < (3 * 257 if gray.dtype == np.uint16 else 3) and unmeasurable is None:
+        # the blank image's reason replaces what was measured on it (nothing)
+        dets = {
+            el.panel_id: Detection(detector, {}, reason="the image is blank (no contrast at all)")
+            for el in des.elements
+        }
+    prov = _provenance(command, hashes, detector, detector_params, cam, gray)
+    return build_pallet_report(des, cam, dets, tolerances or Tolerances(), prov, registration)
+
+
+def _detect_all(gray, des, cam, hashes, detect, detector, detector_params, markers, camera_moves, plans, pending):
+    """Every element's detection (:func:`inspect`'s): ``(detections by id, registration, camera,
+    reason or None)``; ``pending`` (:func:`load_inputs`'): the detector reads rows as they decode."""
     registration = {"pose_source": "camera file"}
     unmeasurable = None
     if markers is not None:
         cam, registration, unmeasurable = _register(gray, cam, markers, camera_moves, hashes)
     if cam.has_pose or unmeasurable is None:
         check_fit(gray, cam, des)  # without a pose (and no markers) this raises
-    sub = gray[::16, ::16]
-    if int(sub.max()) - int(sub.min()) < (3 * 257 if gray.dtype == np.uint16 else 3) and unmeasurable is None:
-        unmeasurable = "the image is blank (no contrast at all)"
-    prov = _provenance(command, hashes, detector, detector_params, cam, gray)
     H, W = gray.shape[:2]
+    rows = {} if pending is None else {"ready": pending.ready}
     dets = {}
     for el in des.elements:  # each element measured on its own, at its own height
         why = unmeasurable or (_outside(cam, el, W, H) if cam.has_pose else None)
         dets[el.panel_id] = (
             Detection(detector, {}, reason=why)
             if why is not None
-            else detect(gray, cam, el, **plans.of(el, cam), **(detector_params or {}))
+            else detect(gray, cam, el, **plans.of(el, cam), **rows, **(detector_params or {}))
         )
-    return build_pallet_report(des, cam, dets, tol, prov, registration)
+    return dets, registration, cam, unmeasurable
 
 
 class _Plans:

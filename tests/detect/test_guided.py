@@ -194,3 +194,37 @@ def test_a_plan_made_beforehand_gives_the_same_measurement(design, camera, ideal
     for pl, kw in ((plan(other, design), {}), (plan(camera, design, coarse_search_mm=40.0), {})):
         with pytest.raises(ValueError, match="plan was made for another"):
             detect(img, camera, design, plan=pl, **kw)
+
+
+def test_an_image_still_decoding_gives_the_same_measurement(design, camera):
+    """``ready=``: the detector reads no row before ``ready`` said it is final. Rows are handed over
+    only when asked for (the rest is noise, unlike any scene): the measurement is the same to the
+    bit, the outline's first sides are measured before the last rows are asked for, and the rows
+    are asked for in order."""
+    from formcheck.detect.guided import detect
+
+    sc = generate(
+        design,
+        camera,
+        Deviations(offsets_mm=(1.0, -2.0, 0.5, 0.0), rotations_deg=(0.1, 0.0, -0.2, 0.0)),
+        options=SceneOptions(kind="realistic", seed=5),
+    )
+    img = sc.image
+    H = img.shape[0]
+    lazy = np.random.default_rng(0).integers(0, 256, img.shape, dtype=np.uint8)
+    asked = []
+
+    def ready(n):
+        done = max(asked, default=0)
+        n = min(n, H)
+        asked.append(n)
+        if n > done:
+            lazy[done:n] = img[done:n]
+
+    ref = detect(img, camera, design)
+    got = detect(lazy, camera, design, ready=ready)
+    np.testing.assert_array_equal(got.contours["outline"].x, ref.contours["outline"].x)
+    np.testing.assert_array_equal(got.contours["outline"].cov_x, ref.contours["outline"].cov_x)
+    assert got.diagnostics["sides"] == ref.diagnostics["sides"]
+    assert asked == sorted(asked) and asked[-1] == H
+    assert asked[0] < 0.6 * H, asked  # the top side's bands end well above the image's bottom

@@ -19,7 +19,8 @@ Two implementations of one stage, chosen by name (``--detector``), each with its
 Each returns a :class:`Detection` (:mod:`formcheck.detect.result`). A new detector is a module
 with ``detect(gray, camera, design, **params) -> Detection`` and a pydantic option set, added to
 :data:`DETECTORS` (``docs/architecture.md``); it may also offer ``plan(camera, design, **params)``,
-its pixel-free work, which the pipeline makes while the image decodes (:func:`get_planner`).
+its pixel-free work, which the pipeline makes while the image decodes (:func:`get_planner`), and
+its ``detect`` may take ``ready=``, to start on the rows decoded so far (:func:`reads_rows`).
 """
 
 from __future__ import annotations
@@ -39,6 +40,7 @@ __all__ = [
     "DETECTORS",
     "get_detector",
     "get_planner",
+    "reads_rows",
     "lines_to_corners",
     "PARAM_RANGES",
     "ParamRange",
@@ -91,3 +93,11 @@ def get_planner(name: str):
     ``plan=`` (``docs/architecture.md``)."""
     mod, _, _ = _entry(name)
     return getattr(importlib.import_module(mod), "plan", None)
+
+
+def reads_rows(name: str) -> bool:
+    """Whether a detector's ``detect`` takes ``ready=``: it can start on an image still decoding from
+    the top, waiting for the rows it reads (:class:`formcheck.files.ImageReading`)."""
+    import inspect
+
+    return "ready" in inspect.signature(get_detector(name)).parameters

@@ -166,6 +166,12 @@ class SideGrid:
     top_px: tuple
     foot_px: tuple | None
 
+    def rows_read(self) -> int:
+        """How many of the image's rows, from the top, sampling the grid reads (bilinear: the row
+        below each position too, and one more for OpenCV's rounding of positions to 1/32 px)."""
+        m = max(float(np.max(xy[1])) for xy in (self.top_px, self.foot_px) if xy is not None)
+        return int(np.floor(m)) + 3 if np.isfinite(m) else 2**31 - 1
+
 
 def side_grid(
     camera: Camera, band: Band, T: float, gsd: float, *, search_mm: float, width_max_mm: float, face_visible: bool

@@ -35,6 +35,7 @@ How it works (``docs/detector.md`` explains the choices):
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
@@ -45,10 +46,11 @@ from ..design import Contour, Design, edge_height_mm
 from ..geometry import opposite_sides
 from ..imaging.transfer import resolve
 from . import width as _width
-from .bands import contour_bands, face_geometry, sample_side, side_grid
+from .bands import contour_bands, sample_side
 from .coarse import gather
 from .crosssection import choose_all
 from .foreign import foreign_edges
+from .guided_plan import MAX_GSD_MM, GuidedPlan, plan, plan_parsed
 from .params import GuidedParams, parse_params
 from .result import ContourMeasurement, Detection, SideStats
 from .side import ambiguity, measure_side
@@ -57,63 +59,14 @@ from .subpixel import FineImage, fine_halfwidth_mm
 __all__ = ["detect", "plan", "GuidedPlan", "GuidedParams", "MAX_GSD_MM"]
 
 
-#: Coarsest ground sampling the guided detector measures at, mm per pixel: beyond it a profile's top
-#: face is a couple of pixels wide and its edges cannot be told apart.
-MAX_GSD_MM = 10.0
-
-
-@dataclass(frozen=True)
-class GuidedPlan:
-    """What measuring ``design`` through ``camera`` needs before any pixel (:func:`plan`): the
-    ground sampling at the profile tops (mm per px), and by contour id the sides' bands, their
-    inner faces (:func:`~formcheck.detect.bands.face_geometry`), the plane of their top edges (mm)
-    and the grids their coarse bands are sampled on (none when the image is too coarse to measure)."""
-
-    camera: Camera
-    design: Design
-    params: GuidedParams
-    gsd: float
-    bands: dict
-    faces: dict
-    z: dict
-    grids: dict
-
-
-def plan(camera: Camera, design: Design, **params) -> GuidedPlan:
-    """The pixel-free part of :func:`detect`, for ``detect(..., plan=...)``: the pipeline makes it
-    while the image decodes. Raises what :func:`detect` raises for the same parameters."""
-    return _plan(camera, design, parse_params(GuidedParams, params, "guided"))
-
-
-def _plan(camera: Camera, design: Design, p: GuidedParams) -> GuidedPlan:
-    centre = design.outline.corners_mm.mean(axis=0)
-    gsd = camera.gsd_mm([centre[0], centre[1], edge_height_mm(design)])
-    z_of = {c.id: edge_height_mm(design, c) for c in design.contours}  # a box-out may be of its own height
-    bands_of = {c.id: contour_bands(c) for c in design.contours}
-    faces = {cid: [face_geometry(camera, b, z_of[cid]) for b in bands] for cid, bands in bands_of.items()}
-    width_design = getattr(design, "profile_width_mm", None)
-    w_max = width_design + 5.0 if width_design else p.max_profile_width_mm
-    grids = {}
-    if not gsd > MAX_GSD_MM:  # as detect() tests it (NaN too)
-        grids = {
-            cid: [
-                side_grid(
-                    camera,
-                    b,
-                    -z_of[cid],
-                    gsd,
-                    search_mm=p.coarse_search_mm,
-                    width_max_mm=w_max,
-                    face_visible=f[0] is not None,
-                )
-                for b, f in zip(bands, faces[cid])
-            ]
-            for cid, bands in bands_of.items()
-        }
-    return GuidedPlan(camera, design, p, gsd, bands_of, faces, z_of, grids)
-
-
-def detect(gray: np.ndarray, camera: Camera, design: Design, plan: GuidedPlan | None = None, **params) -> Detection:
+def detect(
+    gray: np.ndarray,
+    camera: Camera,
+    design: Design,
+    plan: GuidedPlan | None = None,
+    ready: Callable[[int], None] | None = None,
+    **params,
+) -> Detection:
     """Measure every contour of the design with guided edge measurement.
 
     Parameters
@@ -126,6 +79,11 @@ def detect(gray: np.ndarray, camera: Camera, design: Design, plan: GuidedPlan | 
     design : Design
     plan : GuidedPlan, optional
         :func:`plan`'s for this camera, design and parameters (made here when not given).
+    ready : callable, optional
+        For an image still being decoded from the top (:class:`formcheck.files.ImageReading`):
+        ``ready(n)`` returns once rows ``0 .. n - 1`` of ``gray`` hold their final values (or
+        raises). The outline's coarse bands are then sampled as their rows arrive, the others once
+        all rows have. None: every row is final.
     **params
         Fields of :class:`GuidedParams`.
 
@@ -136,7 +94,7 @@ def detect(gray: np.ndarray, camera: Camera, design: Design, plan: GuidedPlan | 
     t_start = time.perf_counter()
     p = parse_params(GuidedParams, params, "guided")
     if plan is None:
-        plan = _plan(camera, design, p)
+        plan = plan_parsed(camera, design, p)
     elif plan.camera is not camera or plan.design is not design or plan.params != p:
         raise ValueError("detect: the plan was made for another camera, design or parameters")
     tr = resolve(camera.transfer, gray.dtype)
@@ -149,7 +107,7 @@ def detect(gray: np.ndarray, camera: Camera, design: Design, plan: GuidedPlan | 
             f"(at most {MAX_GSD_MM:g}; a profile's edges must be pixels apart)"
         )
         return Detection("guided", {}, reason=why, diagnostics=diag)
-    cs = _coarse_stage(FineImage(gray, tr, camera, {}), plan, p, diag)
+    cs = _coarse_stage(FineImage(gray, tr, camera, {}), plan, p, diag, ready)
     if isinstance(cs, str):
         return Detection("guided", {}, reason=cs, diagnostics=diag)
     t_coarse = time.perf_counter()
@@ -215,10 +173,10 @@ class _Coarse:
     fine_width: tuple | None
 
 
-def _coarse_stage(img: FineImage, plan: GuidedPlan, p: GuidedParams, diag: dict) -> _Coarse | str:
+def _coarse_stage(img: FineImage, plan: GuidedPlan, p: GuidedParams, diag: dict, ready=None) -> _Coarse | str:
     """Sample every side's bands, find their lines, identify each side's cross-section with the
     profile width (the design's, else learned, then measured finely): a :class:`_Coarse`, or why the
-    panel is not found."""
+    panel is not found. ``ready``: :func:`detect`'s."""
     design, gsd = plan.design, plan.gsd
     width_design = getattr(design, "profile_width_mm", None)
     z_of, bands_of, faces = plan.z, plan.bands, plan.faces
@@ -232,10 +190,12 @@ def _coarse_stage(img: FineImage, plan: GuidedPlan, p: GuidedParams, diag: dict)
         search_mm=p.coarse_search_mm, min_contrast=p.min_contrast, width_range_mm=w_range, strip_mm=p.strip_mm
     )
 
-    def evidence_of(cid, near=None):
-        return _evidence(img, plan.grids[cid], faces[cid], gsd, p, kw, near)
+    def evidence_of(cid, near=None, ready=None):
+        return _evidence(img, plan.grids[cid], faces[cid], gsd, p, kw, near, ready)
 
-    evidence = {"outline": evidence_of("outline")}  # the box-outs once the width is known (below)
+    evidence = {"outline": evidence_of("outline", ready=ready)}  # the box-outs once the width is known (below)
+    if ready is not None:  # all that follows may read any row
+        ready(img.gray.shape[0])
     width, width_src, tol = (float(width_design), "design", 2.0) if width_design else (None, None, 3.0)
     pairs = {c.id: opposite_sides(c.corners_mm) for c in design.contours}
     learned = fine_width = None
@@ -301,22 +261,27 @@ def _outline_edges(img: FineImage, plan: GuidedPlan, outline: list, width) -> di
     }
 
 
-def _evidence(img: FineImage, grids: list, faces: list, gsd: float, p, kw: dict, near):
+def _evidence(img: FineImage, grids: list, faces: list, gsd: float, p, kw: dict, near, ready=None):
     """The coarse evidence of a contour's sides (:func:`formcheck.detect.coarse.gather` on their bands,
     sampled on their grids, :class:`~formcheck.detect.bands.SideGrid`); ``near``: the width (mm) and
-    tolerance they are chosen with, when known (only the widths that count as it are scored)."""
-    return [
-        gather(
-            sample_side(img.gray, img.tr, g),
+    tolerance they are chosen with, when known (only the widths that count as it are scored).
+    ``ready`` (:func:`detect`'s): the sides are taken in the order their grids' last rows decode,
+    each once they have."""
+    order = range(len(grids)) if ready is None else sorted(range(len(grids)), key=lambda k: grids[k].rows_read())
+    out: list = [None] * len(grids)
+    for k in order:
+        if ready is not None:
+            ready(grids[k].rows_read())
+        out[k] = gather(
+            sample_side(img.gray, img.tr, grids[k]),
             max_angle_deg=p.max_angle_deg,
             min_support=0.8 * p.min_fraction_seen,
-            parallax_mm=f[0],
+            parallax_mm=faces[k][0],
             min_face_mm=fine_halfwidth_mm(gsd, p) + 2.0 * gsd,
             near=near,
             **kw,
         )
-        for g, f in zip(grids, faces)
-    ]
+    return out
 
 
 def _measure_contour(img, c: Contour, bands, sections, faces, z, gsd, gsd_foot, width, p, diag):

@@ -88,8 +88,9 @@ def _speed_md(sp: dict) -> list:
         f"Ratio inspect / imread: **{sp['inspect_s'][0] / sp['imread_s'][0]:.2f}** (requirement: at most 1.5)."
         + _rounds_note(sp, 2),
         "",
-        "Stages of the guided inspection, timed in turns with the two above (inside `inspect` the detector's "
-        "plan is made while the image decodes, in another thread, so these overlap there):",
+        "Stages of the guided inspection, timed in turns with the two above. Inside `inspect` they overlap: "
+        "the image decodes row by row in another thread while the detector's plan is made and the outline's "
+        "coarse search starts on the rows decoded so far (`docs/architecture.md`):",
         "",
         "| stage | time |",
         "|---|---|",

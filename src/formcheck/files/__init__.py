@@ -6,7 +6,7 @@ replace an existing file unless ``force`` is set.
 """
 
 from .camera_file import camera_to_yaml_text, read_camera, write_camera
-from .inputs import read_design, read_image, read_image_hashed, read_json, read_pallet, sha256_file
+from .inputs import ImageReading, read_design, read_image, read_image_hashed, read_json, read_pallet, sha256_file
 from .outputs import (
     IMAGE_EXTENSIONS,
     Terminated,
@@ -24,6 +24,7 @@ from .outputs import (
 __all__ = [
     "read_image",
     "read_image_hashed",
+    "ImageReading",
     "read_camera",
     "write_camera",
     "camera_to_yaml_text",

@@ -4,9 +4,11 @@ A measurement is only as good as the pixels it was made on, so an image is refus
 decoder reports damage, not only when it gives up:
 
 - PNG: every chunk's CRC is checked and the file must end with ``IEND``, with nothing after it;
-- JPEG: decoded with libjpeg-turbo in strict mode (:mod:`simplejpeg`), so that libjpeg's
-  warnings ("Corrupt JPEG data: ...", "Premature end of JPEG file") are errors; OpenCV only
-  prints them and returns an image made partly of guesses;
+- JPEG: decoded with libjpeg-turbo in strict mode, so that libjpeg's warnings ("Corrupt JPEG
+  data: ...", "Premature end of JPEG file") are errors; OpenCV only prints them and returns an
+  image made partly of guesses. Colour: :mod:`simplejpeg`. Grey: row by row where the compiled
+  decoder was built (:func:`row_decoder`, :mod:`formcheck.imaging._jpegrows`, the same values),
+  so that the rows decoded so far can be measured while the rest decodes; else :mod:`simplejpeg`;
 - TIFF, BMP: decoded by OpenCV after their header was read.
 
 The image size is read from the header (:func:`parse_header`) before any pixel is decoded, so a
@@ -22,7 +24,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["ImageHeader", "parse_header", "decode", "FORMATS"]
+__all__ = ["ImageHeader", "parse_header", "decode", "row_decoder", "jpeg_damage", "FORMATS"]
 
 #: Formats formcheck reads, for messages.
 FORMATS = "PNG, JPEG, TIFF or BMP"
@@ -199,8 +201,7 @@ def decode(raw: bytes, header: ImageHeader, grayscale: bool = True) -> np.ndarra
         try:
             img = simplejpeg.decode_jpeg(raw, colorspace="GRAY" if grayscale else "BGR", strict=True)
         except ValueError as exc:
-            msg = " ".join(str(exc).split()) or "libjpeg error"
-            raise ValueError(f"corrupt or unsupported JPEG (libjpeg: {msg})") from None
+            raise ValueError(jpeg_damage(str(exc))) from None
         img = img[:, :, 0] if grayscale else img
     else:
         import cv2
@@ -222,3 +223,21 @@ def decode(raw: bytes, header: ImageHeader, grayscale: bool = True) -> np.ndarra
             f"the header says {header.width}x{header.height}"
         )
     return np.ascontiguousarray(img)
+
+
+def jpeg_damage(message: str) -> str:
+    """The one-line account of a JPEG libjpeg refused, from its message."""
+    msg = " ".join(message.split()) or "libjpeg error"
+    return f"corrupt or unsupported JPEG (libjpeg: {msg})"
+
+
+def row_decoder(raw: bytes, header: ImageHeader):
+    """A :class:`formcheck.imaging._jpegrows.RowDecoder` for a JPEG's grey pixels, not yet run, or
+    None for another format or where the compiled decoder was not built (``setup.py``)."""
+    if header.format != "jpeg":
+        return None
+    try:
+        from ._jpegrows import RowDecoder
+    except ImportError:
+        return None
+    return RowDecoder(raw, header.width, header.height)
