@@ -184,3 +184,33 @@ def test_a_foot_on_the_border_of_the_profiles_shadow_never_passes_a_panel_8_mm_o
     bottom = r.to_dict()["sides"]["bottom"]
     true_mm = sc.truth["sides"]["bottom"]["offset_mm"]
     assert bottom["offset_mm"] is None or abs(bottom["offset_mm"] - true_mm) <= 2 * bottom["uncertainty"]["offset_mm"]
+
+
+@pytest.mark.parametrize(
+    "right_mm",
+    [
+        38.0,
+        pytest.param(
+            8.0,
+            marks=pytest.mark.xfail(
+                strict=True,
+                reason="issue 7: here the magnets' ends have clear contrast (-0.57) and a rebar line under them "
+                "poses as the foot, a face of the design's height (174.2 of 174.7 mm): measured 39 mm inside",
+            ),
+        ),
+    ],
+)
+def test_magnet_ends_a_learned_width_inside_a_profile_never_pose_as_its_inner_top_edge(right_mm):
+    """Found by the gross-error survey (``validate --scene gross``, its scene 3, seed 1003): magnets
+    stand in the panel before the right profile, and their ends, with the strip between them and the
+    profile, pose as a dark-topped profile of the learned width (38-41 mm, not confirmed; the true
+    one is 76). The true inner top edge was taken for that phantom's outer edge, and the side was
+    measured on the magnets' ends, 39 mm inside the truth with U 0.2 mm, whatever the side's offset:
+    set 39 mm out, it would have read as in place. Set 38 mm out, the ends are barely seen (contrast
+    -0.06): the side is now not measured (``explanation.unconfirmed_outer_choice``)."""
+    sc, d, cam = _protocol_case(1003, (0.0, right_mm, 0.0, 0.0))
+    r = formcheck.inspect(sc.image, d, cam).to_dict()
+    right = r["sides"]["right"]
+    true_mm = sc.truth["sides"]["right"]["offset_mm"]
+    got = right.get("offset_mm")
+    assert got is None or abs(got - true_mm) <= 2 * right["uncertainty"]["offset_mm"], (right, true_mm)

@@ -79,6 +79,9 @@ class Section:
     #: The other explanation of an ambiguous side, as a decided section (the fine fits may still
     #: tell the two apart: :func:`formcheck.detect.side.measure_side`).
     alternative: Section | None = None
+    #: What the outer top edge, ``width_mm`` beyond, added to ``score`` (less the plain-top-face
+    #: penalty; 0 without a width).
+    outer_term: float = 0.0
 
     def seen(self, role: str, min_contrast: float) -> bool:
         return abs(self.contrast.get(role, 0.0)) >= min_contrast
@@ -222,8 +225,18 @@ def _section(t: tuple, runner: float, runner_v0: float | None, alt: tuple | None
     contrast = _contrast(t)
     pol = {r: (1 if c > 0 else -1) for r, c in contrast.items() if np.isfinite(c) and c != 0}
     other = None if alt is None else _section(alt, t[1], t[0].line.v0, None)
+    p, w_used = t[0], t[2]
+    outer_term = 0.0 if w_used is None else float(p.outer_weight[np.flatnonzero(p.widths == w_used)[0]])
     return Section(
-        t[0].line, contrast, pol, score=t[1], runner_up=runner, width_mm=t[2], runner_up_v0=runner_v0, alternative=other
+        p.line,
+        contrast,
+        pol,
+        score=t[1],
+        runner_up=runner,
+        width_mm=w_used,
+        runner_up_v0=runner_v0,
+        alternative=other,
+        outer_term=outer_term,
     )
 
 

@@ -13,8 +13,10 @@ from .crosssection import ROLE_NAMES, Section
 __all__ = [
     "FOOT_ALONE_SCORE",
     "SideResult",
+    "disagreement",
     "face_hides",
     "foot_alone_doubt",
+    "height_mismatch",
     "foot_and_outer_agree",
     "foot_confirms_top",
     "not_one_profile",
@@ -22,6 +24,7 @@ __all__ = [
     "one_profile",
     "seen_alike",
     "top_plane_edges",
+    "unconfirmed_outer_choice",
     "unfound_share",
     "whole_profile",
 ]
@@ -84,6 +87,39 @@ def foot_alone_doubt(sec: Section, roles, clean: dict, um: float, dv: float) -> 
             f"(score {sec.score:.2f}, needs {FOOT_ALONE_SCORE:g}) to trust it alone; not measured"
         )
     return None
+
+
+def unconfirmed_outer_choice(sec: Section, clean: dict, role: str, width, p) -> str | None:
+    """Why a side chosen for an outer top edge that nothing measured, and measured on an edge the
+    coarse search barely saw, is not decided, or None (``clean``: the roles its fine fits found
+    cleanly; ``role``: the one that carries it; ``width``: the profile width's fine measurement,
+    ``(mm, std, sides, confirmed)``, or None; ``p``: :class:`~formcheck.detect.params.GuidedParams`).
+
+    The coarse choice credits an outer top edge a profile width beyond the inner one. Where the
+    width is the design's or one the fine fits confirmed, that edge is the profile's outer one. Where
+    the width was only learned from the coarse ranking (or not at all), the same edge may be the
+    inner top edge of the true profile, a width beyond something posing as one (the ends of magnets
+    standing in the panel, a rebar line): a phantom profile whose top face is the strip between.
+    Where the edge that carries the side has clear contrast (twice ``min_contrast``, as the sides
+    that measure a width), it is a profile's edge in its own right; where it is barely seen, the
+    side's own edges, without the outer one, must still beat the runner-up explanation as a decided
+    side does (:func:`formcheck.detect.side.ambiguity`). Unless the outer edge itself was measured
+    finely, where :func:`formcheck.detect.combine.width_gap` checks the pair."""
+    if sec.width_mm is None or sec.outer_term <= 0 or "outer" in clean or role == "outer":
+        return None
+    if width is not None and len(width) > 3 and width[3]:
+        return None
+    if abs(sec.contrast.get(role, 0.0)) >= 2.0 * p.min_contrast:
+        return None
+    own = sec.score - sec.outer_term
+    if sec.runner_up < p.ambiguity * own:
+        return None
+    return (
+        f"ambiguous: its cross-section was chosen for an outer top edge {sec.width_mm:.0f} mm beyond, a profile "
+        f"width not confirmed by the fine fits, and that edge was not measured; its {ROLE_NAMES[role]} is barely "
+        f"seen (contrast {sec.contrast.get(role, 0.0):+.2f}), and without the outer edge another edge explains the "
+        f"side as well (scores {own:.2f} and {sec.runner_up:.2f}); not measured"
+    )
 
 
 def foot_confirms_top(dg: dict, lim: float) -> bool:
@@ -188,7 +224,7 @@ def whole_profile(res: SideResult) -> bool:
 def not_one_profile(res: SideResult, against_whole: bool = False) -> str | None:
     """Why an explanation's edges cannot be one profile's, or None.
 
-    Refused by :func:`formcheck.detect.side._height_mismatch`; two top edges farther from the width
+    Refused by :func:`height_mismatch`; two top edges farther from the width
     than twice what one profile's may be, the outer one also when found only in the wide window
     (:func:`formcheck.detect.side._outer_off`); or of the other sign than a forced polarity. (The
     foot and outer edge's own check, at once the limit, is a fine one: here it counts at twice the
@@ -235,3 +271,46 @@ def seen_alike(sec: Section, mine: SideResult, alt: Section, other: SideResult, 
         return None
     seen = (sec.score - unfound_share(sec, mine), alt.score - unfound_share(alt, other))
     return seen if seen[0] <= 0.0 or seen[1] >= ambiguity * seen[0] else None  # nothing of its own left: alike
+
+
+def height_mismatch(hgt: dict | None, z) -> str | None:
+    """Why the clean top edge and foot cannot be one vertical face of the design's height, or None.
+
+    A vertical face: its top edge (on the top plane) and its foot (on the table) are one line, up
+    to the parallax of a profile height that differs from the design's. A difference that would
+    need a profile far taller or shorter than designed means one of them is another edge."""
+    if hgt is None:
+        return None
+    lim = max(5.0, 0.05 * -z) + 3.0 * hgt["std_fit_mm"]  # the lines' own: the bias floors do not widen it
+    if not (np.isfinite(hgt["height_mm"]) and np.isfinite(lim)) or abs(hgt["height_mm"] + z) > lim:
+        return (
+            f"its inner top edge and its inner foot imply a profile {hgt['height_mm'] + z:+.0f} mm off "
+            f"the design's height (limit ±{lim:.0f} mm): one of them is another edge; not measured"
+        )
+    return None
+
+
+def disagreement(clean: dict, gap: tuple | None, d: dict) -> str | None:
+    """Why the clean edges cannot be one profile's, or None (``gap``: the top edge's, else the
+    foot's, stand from the outer edge less the width, and its limit, :func:`width_gap`; ``d``: the
+    side's diagnostics, its fits in them).
+
+    Without a clean top edge, the foot and the outer edge must agree within the limit. The two top
+    edges may disagree by up to twice that (residue, a worn or rounded edge: their disagreement
+    widens the side's uncertainty), farther only where a clean foot stands within twice the limit
+    of the inner top edge, as the two lines of one vertical face do (:func:`off_the_width`;
+    then the outer "edge" is something beside it on the top face, a highlight)."""
+    if gap is None:
+        return None
+    if "top" not in clean and "foot" in clean and abs(gap[0]) > gap[1]:
+        return (
+            f"its inner top edge has no clean contrast, and its inner foot and outer edge disagree "
+            f"by {gap[0]:+.1f} mm: not measured on either"
+        )
+    if "top" not in clean or off_the_width(d) is None:  # d holds gap as its width_gap
+        return None
+    return (
+        f"its inner and outer top edges stand {gap[0]:+.1f} mm off the profile's width from each other "
+        f"(limit ±{2 * gap[1]:.1f} mm), and no foot within that of the inner one confirms it: one of them "
+        "is another edge; not measured"
+    )

@@ -19,12 +19,14 @@ from .combine import Fit, combine, edge_on_pull_px, fit_stats, local_effects, lo
 from .crosssection import ROLE_NAMES, Section
 from .explanation import (
     SideResult,
+    disagreement,
     face_hides,
     foot_alone_doubt,
+    height_mismatch,
     not_one_profile,
-    off_the_width,
     one_profile,
     seen_alike,
+    unconfirmed_outer_choice,
     unfound_share,
     whole_profile,
 )
@@ -233,15 +235,17 @@ def _measure_section(img, band, sec: Section, face, z, gsd, gsd_foot, width, p: 
     gap = None  # the top edge's (else the foot's) stand from the outer edge less the width
     if "outer" in clean and width is not None and ("top" in clean or "foot" in clean):
         gap = d["width_gap"] = width_gap(clean, "top" if "top" in clean else "foot", um, gsd, width, p)
-    why = _height_mismatch(hgt, z)
+    why = height_mismatch(hgt, z)
     if why is not None:
         d["not_one_face"] = True
         return SideResult(why, diag=d)
-    why = _disagreement(clean, gap, d)
+    why = disagreement(clean, gap, d)
     if why is not None:
         return SideResult(why, diag=d)
     role = next(r for r in ("top", "outer", "foot") if r in clean)  # the foot, among magnets and grime, last
-    why = foot_alone_doubt(sec, roles, clean, um, coarse_step_mm(gsd)) if role == "foot" else None
+    why = unconfirmed_outer_choice(sec, clean, role, width, p)
+    if why is None and role == "foot":
+        why = foot_alone_doubt(sec, roles, clean, um, coarse_step_mm(gsd))
     if why is not None:
         return SideResult(why, diag=d)
     f = fits[role]
@@ -348,46 +352,3 @@ def _fit_roles(img: FineImage, band: Band, sec: Section, roles, z, gsd, gsd_foot
         if fit is not None:
             fits[r] = Fit(u, v, fit, zr, g)
     return fits
-
-
-def _height_mismatch(hgt: dict | None, z) -> str | None:
-    """Why the clean top edge and foot cannot be one vertical face of the design's height, or None.
-
-    A vertical face: its top edge (on the top plane) and its foot (on the table) are one line, up
-    to the parallax of a profile height that differs from the design's. A difference that would
-    need a profile far taller or shorter than designed means one of them is another edge."""
-    if hgt is None:
-        return None
-    lim = max(5.0, 0.05 * -z) + 3.0 * hgt["std_fit_mm"]  # the lines' own: the bias floors do not widen it
-    if not (np.isfinite(hgt["height_mm"]) and np.isfinite(lim)) or abs(hgt["height_mm"] + z) > lim:
-        return (
-            f"its inner top edge and its inner foot imply a profile {hgt['height_mm'] + z:+.0f} mm off "
-            f"the design's height (limit ±{lim:.0f} mm): one of them is another edge; not measured"
-        )
-    return None
-
-
-def _disagreement(clean: dict, gap: tuple | None, d: dict) -> str | None:
-    """Why the clean edges cannot be one profile's, or None (``gap``: the top edge's, else the
-    foot's, stand from the outer edge less the width, and its limit, :func:`width_gap`; ``d``: the
-    side's diagnostics, its fits in them).
-
-    Without a clean top edge, the foot and the outer edge must agree within the limit. The two top
-    edges may disagree by up to twice that (residue, a worn or rounded edge: their disagreement
-    widens the side's uncertainty), farther only where a clean foot stands within twice the limit
-    of the inner top edge, as the two lines of one vertical face do (:func:`off_the_width`;
-    then the outer "edge" is something beside it on the top face, a highlight)."""
-    if gap is None:
-        return None
-    if "top" not in clean and "foot" in clean and abs(gap[0]) > gap[1]:
-        return (
-            f"its inner top edge has no clean contrast, and its inner foot and outer edge disagree "
-            f"by {gap[0]:+.1f} mm: not measured on either"
-        )
-    if "top" not in clean or off_the_width(d) is None:  # d holds gap as its width_gap
-        return None
-    return (
-        f"its inner and outer top edges stand {gap[0]:+.1f} mm off the profile's width from each other "
-        f"(limit ±{2 * gap[1]:.1f} mm), and no foot within that of the inner one confirms it: one of them "
-        "is another edge; not measured"
-    )
