@@ -190,12 +190,13 @@ def test_a_foot_on_the_border_of_the_profiles_shadow_never_passes_a_panel_8_mm_o
     "right_mm",
     [
         38.0,
+        8.0,
         pytest.param(
-            8.0,
+            30.0,
             marks=pytest.mark.xfail(
                 strict=True,
-                reason="issue 7: here the magnets' ends have clear contrast (-0.57) and a rebar line under them "
-                "poses as the foot, a face of the design's height (174.2 of 174.7 mm): measured 39 mm inside",
+                reason="issue 7: here the magnets hide more of the true inner top edge (seen along 56 % of the "
+                "side, the magnet ends along 42 %, a ratio of 0.75): measured 39 mm inside",
             ),
         ),
     ],
@@ -207,7 +208,9 @@ def test_magnet_ends_a_learned_width_inside_a_profile_never_pose_as_its_inner_to
     one is 76). The true inner top edge was taken for that phantom's outer edge, and the side was
     measured on the magnets' ends, 39 mm inside the truth with U 0.2 mm, whatever the side's offset:
     set 39 mm out, it would have read as in place. Set 38 mm out, the ends are barely seen (contrast
-    -0.06): the side is now not measured (``explanation.unconfirmed_outer_choice``)."""
+    -0.06; ``explanation.unconfirmed_outer_choice``); set 8 mm out, they are clear, with a rebar line
+    under them as the foot, but seen along 40 % of the side where the true edge is along 84 %
+    (``explanation.unevenly_seen``): the side is now not measured."""
     sc, d, cam = _protocol_case(1003, (0.0, right_mm, 0.0, 0.0))
     r = formcheck.inspect(sc.image, d, cam).to_dict()
     right = r["sides"]["right"]

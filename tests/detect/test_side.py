@@ -670,6 +670,7 @@ def test_a_side_chosen_for_an_outer_edge_at_an_unconfirmed_width_must_be_told_wi
     monkeypatch.setattr(side, "_fit_roles", lambda *a: fits)
     monkeypatch.setattr(side, "local_effects", lambda cov, *a: (cov, []))
     monkeypatch.setattr(side, "_outer_off", lambda *a: None)  # not found in the wide window either
+    monkeypatch.setattr(side, "_outer_seen", lambda *a: 0.95 if outer_fit else None)  # the outer edge's length
 
     class _Cam:
         def project(self, pts):
@@ -696,3 +697,53 @@ def test_a_side_chosen_for_an_outer_edge_at_an_unconfirmed_width_must_be_told_wi
             r.reason
         )
         assert "barely seen (contrast -0.06)" in r.reason and "(scores 0.49 and 0.80)" in r.reason
+
+
+@pytest.mark.parametrize(
+    "seen_top, seen_outer, confirmed, measured",
+    [
+        (0.40, 0.84, False, False),  # magnet ends along 40 % of the side, the true edge along 84 %
+        (0.55, 0.84, False, True),  # two edges seen alike (0.65 of it): one profile's
+        (0.40, None, False, True),  # the outer edge not found at all: nothing to compare with
+        (0.40, 0.84, True, True),  # a confirmed width: the outer edge is the profile's
+    ],
+)
+def test_a_side_chosen_for_an_outer_edge_at_an_unconfirmed_width_is_seen_along_the_side_as_that_edge(
+    monkeypatch, seen_top, seen_outer, confirmed, measured
+):
+    """One profile's two top edges run together (what lies on its top hides both); a phantom's stop
+    where the magnets that make it stop. A realistic rectangle's right side, set 8 mm out, was measured
+    on magnet ends of clear contrast (-0.57) seen along 40 % of it, with a rebar line under them as its
+    foot (a face of the design's height), 39 mm inside the truth: the outer edge its choice credited
+    (the true inner top edge) is found along 84 % of it. The carrying edge must be seen along at least
+    0.6 of what the outer one is."""
+    n_top = int(round(seen_top * 400))
+    top = {**_fit(1.0, 1e-4), "n": n_top, "rms": 0.05, "off_line": None, "inliers": np.arange(n_top)}
+    monkeypatch.setattr(side, "_fit_roles", lambda *a: {"top": Fit(U, U, top, -200.0, 1.5)})
+    monkeypatch.setattr(side, "local_effects", lambda cov, *a: (cov, []))
+    monkeypatch.setattr(side, "_outer_off", lambda *a: None)
+    monkeypatch.setattr(side, "_outer_seen", lambda *a: seen_outer)
+
+    class _Cam:
+        def project(self, pts):
+            return np.zeros((len(pts), 2))
+
+    img = type("Img", (), {"camera": _Cam()})()
+    sec = Section(
+        Line(1.0, 1e-4, 1500.0),
+        {"top": -0.57, "outer": 1.6},
+        {"top": -1, "outer": 1},
+        score=1.94,
+        runner_up=0.57,
+        width_mm=38.0,
+        outer_term=0.95,
+    )
+    band = Band(np.zeros(2), np.array([1.0, 0.0]), np.array([0.0, -1.0]), 3000.0)
+    width = (38.0, 2.5, 2, confirmed)
+    r = side.measure_side(img, band, sec, (None, None), -200.0, 1.5, 1.5, width, GuidedParams())
+    if measured:
+        assert r.reason is None and r.diag["edges_used"] == ["inner top edge"], r.reason
+    else:
+        assert r.reason is not None and "seen along 84% of the side, its inner top edge along 40% only" in r.reason, (
+            r.reason
+        )

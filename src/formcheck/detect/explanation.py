@@ -24,7 +24,10 @@ __all__ = [
     "one_profile",
     "seen_alike",
     "top_plane_edges",
+    "outer_unconfirmed",
     "unconfirmed_outer_choice",
+    "unevenly_seen",
+    "SEEN_ALIKE_RATIO",
     "unfound_share",
     "whole_profile",
 ]
@@ -89,27 +92,39 @@ def foot_alone_doubt(sec: Section, roles, clean: dict, um: float, dv: float) -> 
     return None
 
 
-def unconfirmed_outer_choice(sec: Section, clean: dict, role: str, width, p) -> str | None:
-    """Why a side chosen for an outer top edge that nothing measured, and measured on an edge the
-    coarse search barely saw, is not decided, or None (``clean``: the roles its fine fits found
-    cleanly; ``role``: the one that carries it; ``width``: the profile width's fine measurement,
-    ``(mm, std, sides, confirmed)``, or None; ``p``: :class:`~formcheck.detect.params.GuidedParams`).
+#: One profile's two top edges are seen along the side alike: the edge that carries a side chosen
+#: for an outer top edge at an unconfirmed width must be seen along at least this fraction of the
+#: length that outer edge is (:func:`unevenly_seen`).
+SEEN_ALIKE_RATIO = 0.6
 
-    The coarse choice credits an outer top edge a profile width beyond the inner one. Where the
-    width is the design's or one the fine fits confirmed, that edge is the profile's outer one. Where
-    the width was only learned from the coarse ranking (or not at all), the same edge may be the
-    inner top edge of the true profile, a width beyond something posing as one (the ends of magnets
-    standing in the panel, a rebar line): a phantom profile whose top face is the strip between.
-    Where the edge that carries the side has clear contrast (twice ``min_contrast``, as the sides
-    that measure a width), it is a profile's edge in its own right; where it is barely seen, the
-    side's own edges, without the outer one, must still beat the runner-up explanation as a decided
-    side does (:func:`formcheck.detect.side.ambiguity`). Unless the outer edge itself was measured
-    finely, where :func:`formcheck.detect.combine.width_gap` checks the pair."""
-    if sec.width_mm is None or sec.outer_term <= 0 or "outer" in clean or role == "outer":
-        return None
-    if width is not None and len(width) > 3 and width[3]:
-        return None
-    if abs(sec.contrast.get(role, 0.0)) >= 2.0 * p.min_contrast:
+
+def outer_unconfirmed(sec: Section, role: str, width) -> bool:
+    """Whether a side carried by ``role`` was chosen for an outer top edge at a profile width that is
+    neither the design's nor confirmed by the fine fits (``width``: its fine measurement, ``(mm, std,
+    sides, confirmed)``, or None): :func:`unconfirmed_outer_choice` and :func:`unevenly_seen` then
+    check the choice.
+
+    Where the width was only learned from the coarse ranking (or not at all), the credited outer edge
+    may be the true profile's inner top edge, a width beyond something posing as one (the ends of
+    magnets standing in the panel, a rebar line under them posing as the foot): a phantom profile
+    whose top face is the strip between."""
+    if sec.width_mm is None or sec.outer_term <= 0 or role == "outer":
+        return False
+    return not (width is not None and len(width) > 3 and width[3])
+
+
+def unconfirmed_outer_choice(sec: Section, clean: dict, role: str, p) -> str | None:
+    """Why a side chosen for an outer top edge at an unconfirmed width (:func:`outer_unconfirmed`),
+    that edge not measured finely (``clean``: the roles found cleanly), is not decided where the edge
+    that carries it (``role``) is barely seen, or None (``p``:
+    :class:`~formcheck.detect.params.GuidedParams`).
+
+    Where the carrying edge has clear contrast (twice ``min_contrast``, as the sides that measure a
+    width), it is a profile's edge in its own right; where it is barely seen, the side's own edges,
+    without the outer one, must still beat the runner-up explanation as a decided side does
+    (:func:`formcheck.detect.side.ambiguity`). Where the outer edge was measured finely,
+    :func:`formcheck.detect.combine.width_gap` checks the pair instead."""
+    if "outer" in clean or abs(sec.contrast.get(role, 0.0)) >= 2.0 * p.min_contrast:
         return None
     own = sec.score - sec.outer_term
     if sec.runner_up < p.ambiguity * own:
@@ -119,6 +134,25 @@ def unconfirmed_outer_choice(sec: Section, clean: dict, role: str, width, p) -> 
         f"width not confirmed by the fine fits, and that edge was not measured; its {ROLE_NAMES[role]} is barely "
         f"seen (contrast {sec.contrast.get(role, 0.0):+.2f}), and without the outer edge another edge explains the "
         f"side as well (scores {own:.2f} and {sec.runner_up:.2f}); not measured"
+    )
+
+
+def unevenly_seen(sec: Section, role: str, seen_role: float, seen_outer: float | None) -> str | None:
+    """Why a side chosen for an outer top edge at an unconfirmed width (:func:`outer_unconfirmed`) is
+    not decided, or None (``seen_role``, ``seen_outer``: the fractions of the side along which the
+    edge that carries it and that outer edge were found by the fine fits, clean or not; None: the
+    outer one not found at all).
+
+    A phantom profile's edges stop where the magnets that make them stop; a steel profile's two top
+    edges run together, and what lies on its top hides both. So the carrying edge must be seen along
+    at least :data:`SEEN_ALIKE_RATIO` of the length the outer one is."""
+    if seen_outer is None or seen_role >= SEEN_ALIKE_RATIO * seen_outer:
+        return None
+    return (
+        f"ambiguous: its cross-section was chosen for an outer top edge {sec.width_mm:.0f} mm beyond, a profile "
+        f"width not confirmed by the fine fits; that edge is seen along {100 * seen_outer:.0f}% of the side, its "
+        f"{ROLE_NAMES[role]} along {100 * seen_role:.0f}% only, and one profile's two top edges run together: the "
+        "outer one may be the profile's inner edge and the other something before it; not measured"
     )
 
 

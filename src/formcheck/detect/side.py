@@ -25,8 +25,10 @@ from .explanation import (
     height_mismatch,
     not_one_profile,
     one_profile,
+    outer_unconfirmed,
     seen_alike,
     unconfirmed_outer_choice,
+    unevenly_seen,
     unfound_share,
     whole_profile,
 )
@@ -243,7 +245,12 @@ def _measure_section(img, band, sec: Section, face, z, gsd, gsd_foot, width, p: 
     if why is not None:
         return SideResult(why, diag=d)
     role = next(r for r in ("top", "outer", "foot") if r in clean)  # the foot, among magnets and grime, last
-    why = unconfirmed_outer_choice(sec, clean, role, width, p)
+    why = None
+    if outer_unconfirmed(sec, role, width):
+        why = unconfirmed_outer_choice(sec, clean, role, p)
+        if why is None:
+            seen = fits[role].fit["n"] / len(fits[role].u)
+            why = unevenly_seen(sec, role, seen, _outer_seen(img, band, sec, clean, z, gsd, p))
     if why is None and role == "foot":
         why = foot_alone_doubt(sec, roles, clean, um, coarse_step_mm(gsd))
     if why is not None:
@@ -281,6 +288,16 @@ def _outer_off(img, band, sec: Section, clean: dict, z, gsd, width, p) -> tuple 
     role = "top" if "top" in clean else "foot"
     gap = width_gap({**clean, "outer": Fit(u, v, fit, z, gsd)}, role, 0.5 * band.length, gsd, width, p)
     return gap if abs(gap[0]) > 2.0 * gap[1] else None
+
+
+def _outer_seen(img, band, sec: Section, clean: dict, z, gsd, p) -> float | None:
+    """The fraction of the side along which its credited outer top edge (``sec.width_mm`` beyond the
+    inner one) is found by the fine fit (clean or not), or None where it is not found at all."""
+    if "outer" in clean:
+        return clean["outer"].fit["n"] / len(clean["outer"].u)
+    line = sec.line.shifted(sec.width_mm)  # type: ignore[union-attr,arg-type]  # a measured section, its width
+    u, _, fit = fine_two_pass(img, band, z, gsd, line, sec.polarity["outer"], p, wide=True)
+    return None if fit is None else fit["n"] / len(u)
 
 
 def _height(img: FineImage, band: Band, clean: dict, face, z, p: GuidedParams) -> dict | None:
