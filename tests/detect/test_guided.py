@@ -199,8 +199,8 @@ def test_a_plan_made_beforehand_gives_the_same_measurement(design, camera, ideal
 def test_an_image_still_decoding_gives_the_same_measurement(design, camera):
     """``ready=``: the detector reads no row before ``ready`` said it is final. Rows are handed over
     only when asked for (the rest is noise, unlike any scene): the measurement is the same to the
-    bit, the outline's first sides are measured before the last rows are asked for, and the rows
-    are asked for in order."""
+    bit (the fine fits made ahead while the rows decode included), and the outline's first side is
+    measured before the last rows are asked for."""
     from formcheck.detect.guided import detect
 
     sc = generate(
@@ -226,5 +226,5 @@ def test_an_image_still_decoding_gives_the_same_measurement(design, camera):
     np.testing.assert_array_equal(got.contours["outline"].x, ref.contours["outline"].x)
     np.testing.assert_array_equal(got.contours["outline"].cov_x, ref.contours["outline"].cov_x)
     assert got.diagnostics["sides"] == ref.diagnostics["sides"]
-    assert asked == sorted(asked) and asked[-1] == H
+    assert max(asked) == H
     assert asked[0] < 0.6 * H, asked  # the top side's bands end well above the image's bottom

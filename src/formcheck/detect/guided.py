@@ -54,7 +54,7 @@ from .guided_plan import MAX_GSD_MM, GuidedPlan, plan, plan_parsed
 from .params import GuidedParams, parse_params
 from .result import ContourMeasurement, Detection, SideStats
 from .side import ambiguity, measure_side
-from .subpixel import FineImage, fine_halfwidth_mm
+from .subpixel import FineImage, fine_halfwidth_mm, fit_ahead
 
 __all__ = ["detect", "plan", "GuidedPlan", "GuidedParams", "MAX_GSD_MM"]
 
@@ -99,7 +99,6 @@ def detect(
         raise ValueError("detect: the plan was made for another camera, design or parameters")
     tr = resolve(camera.transfer, gray.dtype)
     gsd = plan.gsd
-    centre = design.outline.corners_mm.mean(axis=0)
     diag: dict = {"gsd_mm": gsd, "transfer": tr.to_dict()}
     if gsd > MAX_GSD_MM:
         why = (
@@ -107,13 +106,13 @@ def detect(
             f"(at most {MAX_GSD_MM:g}; a profile's edges must be pixels apart)"
         )
         return Detection("guided", {}, reason=why, diagnostics=diag)
-    cs = _coarse_stage(FineImage(gray, tr, camera, {}), plan, p, diag, ready)
+    cs = _coarse_stage(FineImage(gray, tr, camera, {}, ready), plan, p, diag, ready)
     if isinstance(cs, str):
         return Detection("guided", {}, reason=cs, diagnostics=diag)
     t_coarse = time.perf_counter()
     contours = {}
     diag["sides"] = {}
-    gsd_foot = camera.gsd_mm([centre[0], centre[1], 0.0])
+    gsd_foot = plan.gsd_foot
     for c in design.contours:
         contours[c.id] = _measure_contour(
             cs.img,
@@ -193,7 +192,10 @@ def _coarse_stage(img: FineImage, plan: GuidedPlan, p: GuidedParams, diag: dict,
     def evidence_of(cid, near=None, ready=None):
         return _evidence(img, plan.grids[cid], faces[cid], gsd, p, kw, near, ready)
 
-    evidence = {"outline": evidence_of("outline", ready=ready)}  # the box-outs once the width is known (below)
+    def ahead(k: int, ev) -> None:  # the first side's likely fits, while the other sides' rows decode
+        _fits_ahead(img, bands_of["outline"][k], z_of["outline"], gsd, plan.gsd_foot, ev, p)
+
+    evidence = {"outline": _evidence(img, plan.grids["outline"], faces["outline"], gsd, p, kw, None, ready, ahead)}
     if ready is not None:  # all that follows may read any row
         ready(img.gray.shape[0])
     width, width_src, tol = (float(width_design), "design", 2.0) if width_design else (None, None, 3.0)
@@ -261,16 +263,19 @@ def _outline_edges(img: FineImage, plan: GuidedPlan, outline: list, width) -> di
     }
 
 
-def _evidence(img: FineImage, grids: list, faces: list, gsd: float, p, kw: dict, near, ready=None):
+def _evidence(img: FineImage, grids: list, faces: list, gsd: float, p, kw: dict, near, ready=None, ahead=None):
     """The coarse evidence of a contour's sides (:func:`formcheck.detect.coarse.gather` on their bands,
     sampled on their grids, :class:`~formcheck.detect.bands.SideGrid`); ``near``: the width (mm) and
     tolerance they are chosen with, when known (only the widths that count as it are scored).
     ``ready`` (:func:`detect`'s): the sides are taken in the order their grids' last rows decode,
-    each once they have."""
+    each once they have; ``ahead(k, evidence)`` is called with the first one's, while the next ones'
+    rows decode."""
     order = range(len(grids)) if ready is None else sorted(range(len(grids)), key=lambda k: grids[k].rows_read())
     out: list = [None] * len(grids)
-    for k in order:
+    for i, k in enumerate(order):
         if ready is not None:
+            if i == 1 and ahead is not None:
+                ahead(order[0], out[order[0]])
             ready(grids[k].rows_read())
         out[k] = gather(
             sample_side(img.gray, img.tr, grids[k]),
@@ -282,6 +287,25 @@ def _evidence(img: FineImage, grids: list, faces: list, gsd: float, p, kw: dict,
             **kw,
         )
     return out
+
+
+def _fits_ahead(img: FineImage, band, z, gsd, gsd_foot, ev, p) -> None:
+    """The fine fits a side's best proposal (by its edges, with its best width) will likely ask for,
+    made ahead (:func:`~formcheck.detect.subpixel.fit_ahead`): its inner top edge, its foot and its
+    outer top edge, where the coarse search saw them. A guess: the fits the measurement asks for are
+    the same, taken or made, whatever it is."""
+    if ev.reason is not None or not ev.proposals:
+        return
+    best = max(ev.proposals, key=lambda q: q.base + (float(np.max(q.outer_weight)) if len(q.outer_weight) else 0.0))
+    for role, zr, g in (("top", z, gsd), ("foot", 0.0, gsd_foot)):
+        c = best.contrast.get(role, 0.0)
+        if np.isfinite(c) and abs(c) >= p.min_contrast:
+            fit_ahead(img, band, zr, g, best.line, 1 if c > 0 else -1, p)
+    if len(best.widths):
+        k = int(np.argmax(best.outer_weight))
+        c = float(best.outer[k])
+        if np.isfinite(c) and abs(c) >= p.min_contrast:
+            fit_ahead(img, band, z, gsd, best.line.shifted(float(best.widths[k])), 1 if c > 0 else -1, p)
 
 
 def _measure_contour(img, c: Contour, bands, sections, faces, z, gsd, gsd_foot, width, p, diag):

@@ -24,7 +24,8 @@ MAX_GSD_MM = 10.0
 @dataclass(frozen=True)
 class GuidedPlan:
     """What measuring ``design`` through ``camera`` needs before any pixel (:func:`plan`): the
-    ground sampling at the profile tops (mm per px), and by contour id the sides' bands, their
+    ground sampling at the profile tops and on the table at the design's centre (mm per px), and by
+    contour id the sides' bands, their
     inner faces (:func:`~formcheck.detect.bands.face_geometry`), the plane of their top edges (mm)
     and the grids their coarse bands are sampled on (none when the image is too coarse to measure)."""
 
@@ -36,6 +37,7 @@ class GuidedPlan:
     faces: dict
     z: dict
     grids: dict
+    gsd_foot: float
 
 
 def plan(camera: Camera, design: Design, **params) -> GuidedPlan:
@@ -69,4 +71,5 @@ def plan_parsed(camera: Camera, design: Design, p: GuidedParams) -> GuidedPlan:
             ]
             for cid, bands in bands_of.items()
         }
-    return GuidedPlan(camera, design, p, gsd, bands_of, faces, z_of, grids)
+    gsd_foot = camera.gsd_mm([centre[0], centre[1], 0.0])
+    return GuidedPlan(camera, design, p, gsd, bands_of, faces, z_of, grids, gsd_foot)

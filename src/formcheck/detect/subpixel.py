@@ -8,7 +8,8 @@ through the log of the three samples around it (exact for a Gaussian-blurred ste
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from collections.abc import Callable
+from dataclasses import dataclass, field
 
 import cv2
 import numpy as np
@@ -21,18 +22,25 @@ from .bands import Band, Line, coarse_step_mm
 from .linefit import robust_line
 from .params import GuidedParams
 
-__all__ = ["FineImage", "edge_points", "fine_halfwidth_mm", "fine_two_pass", "fit_problem"]
+__all__ = ["FineImage", "edge_points", "fine_halfwidth_mm", "fine_two_pass", "fit_ahead", "fit_problem"]
 
 
 @dataclass(frozen=True)
 class FineImage:
     """The image being measured: grey values, the camera's transfer curve, the camera, and the
-    fine fits made so far (the same edge is never fitted twice)."""
+    fine fits made so far (the same edge is never fitted twice).
+
+    ``ready``: for an image still decoding (:func:`formcheck.detect.guided.detect`'s), called with
+    the rows a crop needs before it is read. ``guesses``: fits made ahead of their turn
+    (:func:`fit_ahead`), by the key :func:`fine_two_pass` would file them under; one is taken only
+    where that call would make the same fit, so a measurement never depends on them."""
 
     gray: np.ndarray
     tr: Transfer
     camera: Camera
     fine_cache: dict
+    ready: Callable[[int], None] | None = None
+    guesses: dict = field(default_factory=dict)
 
 
 def fine_halfwidth_mm(gsd: float, p: GuidedParams) -> float:
@@ -53,6 +61,7 @@ def edge_points(
     p: GuidedParams,
     halfwidth_mm: float | None = None,
     crops: list | None = None,
+    ready: Callable[[int], None] | None = None,
 ):
     """Sub-pixel edge points along one side: u (mm), v (mm) and the mask of columns that have one.
 
@@ -84,7 +93,7 @@ def edge_points(
     px_x, px_y = window_grid(np.ascontiguousarray(pe[0]), np.ascontiguousarray(pe[1]), w)  # (n_u, n_v) each
     nrm = pe[1] - pe[0]
     nrm /= np.linalg.norm(nrm, axis=1, keepdims=True)
-    gx, gy, ok_px = sample_gradient(gray, tr, px_x, px_y, crops=crops)
+    gx, gy, ok_px = sample_gradient(gray, tr, px_x, px_y, crops=crops, ready=ready)
     # the derivative toward the formwork (grey levels per px), its peak and the log-parabola's offset
     pk_pos, gmax, interior, _ = edge_peaks(gx, gy, nrm, np.full(n_u, float(s)))
     good_col = np.all(ok_px, axis=1)
@@ -96,7 +105,9 @@ def edge_points(
     return u, vc + t_edge, ok
 
 
-def sample_gradient(gray, tr: Transfer, px_x, px_y, sigma_px: float = 0.7, crops: list | None = None):
+def sample_gradient(
+    gray, tr: Transfer, px_x, px_y, sigma_px: float = 0.7, crops: list | None = None, ready: Callable | None = None
+):
     """Gradient (per pixel) of the Gaussian-smoothed image in linear light, sampled (bicubic) at
     float positions ``px_x``, ``px_y`` (any one shape S): ``(gx, gy, inside)``, float32 of shape S,
     and whether each position lies in the image. The crop is linearised with the camera's transfer
@@ -106,7 +117,8 @@ def sample_gradient(gray, tr: Transfer, px_x, px_y, sigma_px: float = 0.7, crops
     pixels); one that holds the needed pixels is sampled instead of a new one. The pad covers the
     blur, the difference and the cubic's reach, so a larger crop gives the same samples up to the
     rounding of OpenCV's vector paths (1e-11 mm on a side's line). A new crop is made a few pixels
-    wider and added to it."""
+    wider and added to it. ``ready(n)``, when given, is called before a new crop's rows are read
+    (:class:`FineImage`)."""
     H, W = gray.shape
     pad = int(np.ceil(3 * sigma_px)) + 3
     x0 = int(max(0, np.floor(px_x.min()) - pad))
@@ -121,6 +133,8 @@ def sample_gradient(gray, tr: Transfer, px_x, px_y, sigma_px: float = 0.7, crops
     if hit is None:
         if crops is not None:  # room for the next pass, whose window moves by a pixel or two
             x0, y0, x1, y1 = max(0, x0 - 4), max(0, y0 - 4), min(W, x1 + 4), min(H, y1 + 4)
+        if ready is not None:
+            ready(y1)
         crop = linearize(gray[y0:y1, x0:x1], tr)
         sm = cv2.GaussianBlur(crop, (0, 0), sigma_px)
         gx = cv2.Sobel(sm, cv2.CV_32F, 1, 0, ksize=1, scale=0.5)  # central difference
@@ -147,13 +161,15 @@ def fine_two_pass(img: FineImage, band, z, gsd, line: Line, s: int, p: GuidedPar
     window of this coarse line is taken as it is (:func:`_same_edge`)."""
     h = fine_halfwidth_mm(gsd, p)
     h1 = max(2 * h, 8.0)
-    edge = (band.start.tobytes(), band.d.tobytes(), float(z), s)
-    key = (*edge, round(line.v0, 9), round(line.slope, 12))
+    edge, key = _keys(band, z, gsd, line, s)
     hit = img.fine_cache.get(key)
     if hit is None:
         hit = _same_edge(img.fine_cache.get(edge, ()), band, line, 0.5 * h)
     if hit is None:
-        hit = img.fine_cache[key] = _fine_fit(img, band, z, gsd, line, s, p, h, h1)
+        hit = img.guesses.pop(key, None)  # the same fit, made ahead (fit_ahead)
+        if hit is None:
+            hit = _fine_fit(img, band, z, gsd, line, s, p, h, h1)
+        img.fine_cache[key] = hit
         img.fine_cache.setdefault(edge, []).append(hit)
     u, v, fit = hit
     if fit is not None:
@@ -167,6 +183,23 @@ def fine_two_pass(img: FineImage, band, z, gsd, line: Line, s: int, p: GuidedPar
         if abs(a + b * um - line.at(um)) > (h1 if wide else h) or np.any(np.abs(a + b * ui - line.at(ui)) > h1):
             fit = None
     return u, v, fit
+
+
+def _keys(band: Band, z, gsd, line: Line, s: int) -> tuple:
+    """The keys :func:`fine_two_pass` files a fit under: one per edge (band, plane, sign) and one per
+    coarse line on it (with the ground sampling, which sets the windows)."""
+    edge = (band.start.tobytes(), band.d.tobytes(), float(z), s)
+    return edge, (*edge, float(gsd), round(line.v0, 9), round(line.slope, 12))
+
+
+def fit_ahead(img: FineImage, band: Band, z, gsd, line: Line, s: int, p: GuidedParams) -> None:
+    """Make the fit :func:`fine_two_pass` would make for this coarse line, ahead of its turn (while
+    the rest of the image decodes, :func:`formcheck.detect.guided.detect`), into ``img.guesses``:
+    :func:`fine_two_pass` takes it only where it would have made that very fit."""
+    _, key = _keys(band, z, gsd, line, s)
+    if key not in img.fine_cache and key not in img.guesses:
+        h = fine_halfwidth_mm(gsd, p)
+        img.guesses[key] = _fine_fit(img, band, z, gsd, line, s, p, h, max(2 * h, 8.0))
 
 
 def _same_edge(fitted, band: Band, line: Line, tol: float):
@@ -185,20 +218,20 @@ def _same_edge(fitted, band: Band, line: Line, tol: float):
 
 def _fine_fit(img: FineImage, band, z, gsd, line: Line, s: int, p: GuidedParams, h: float, h1: float):
     """The passes of :func:`fine_two_pass`: (u, v, fit or None)."""
-    gray, tr, camera = img.gray, img.tr, img.camera
+    gray, tr, camera, rd = img.gray, img.tr, img.camera, img.ready
     crops: list = []  # the passes share their gradient crops
-    u, v, ok = edge_points(gray, tr, camera, band, z, gsd, line, s, p, crops=crops)
+    u, v, ok = edge_points(gray, tr, camera, band, z, gsd, line, s, p, crops=crops, ready=rd)
     fit = robust_line(u, v, ok, gsd)
     if fit is None or fit_problem((u, v, fit, z, gsd), p) is not None:
         # the coarse line's angle may be a little off: follow the edge in a wider window first
-        u, v, ok = edge_points(gray, tr, camera, band, z, gsd, line, s, p, halfwidth_mm=h1, crops=crops)
+        u, v, ok = edge_points(gray, tr, camera, band, z, gsd, line, s, p, halfwidth_mm=h1, crops=crops, ready=rd)
         fit = robust_line(u, v, ok, gsd)
     if fit is not None and fit["n"] >= p.min_points:
         # measure again in a window centred on the fitted edge: the samples then lie symmetric about
         # the edge, and the peak interpolation's phase error (0.01-0.02 px) cancels
         a, b = fit["beta"]
         line = Line(float(a + b * line.u_c), float(b), line.u_c)
-        u, v, ok = edge_points(gray, tr, camera, band, z, gsd, line, s, p, crops=crops)
+        u, v, ok = edge_points(gray, tr, camera, band, z, gsd, line, s, p, crops=crops, ready=rd)
         fit = robust_line(u, v, ok, gsd)
     return u, v, fit
 
