@@ -149,3 +149,13 @@ def test_inspect_cli_exits_2_for_a_pose_looking_away(tmp_path):
         ]
     )
     assert cam.has_pose
+
+
+def test_the_ground_sampling_of_a_pose_kilometres_away_is_infinite_without_a_warning():
+    import warnings
+
+    cam = _posed(tvec_mm=[0, 0, 1e300])
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # a division by zero would raise here
+        assert cam.gsd_mm([0.0, 0.0, 0.0]) == float("inf")
+    assert np.isfinite(_posed().gsd_mm([0.0, 0.0, 0.0]))

@@ -218,10 +218,12 @@ class Camera:
         return replace(self, dist_coeffs=np.zeros(5), intrinsics_std=None)
 
     def gsd_mm(self, point_table_mm) -> float:
-        """Ground sampling distance (mm per pixel) at a table point, shape (3,)."""
+        """Ground sampling distance (mm per pixel) at a table point, shape (3,); infinite where a
+        millimetre there images to no pixel distance at all (a pose kilometres away)."""
         p = as_points3(point_table_mm)[0]
         q = self.project(np.array([p, p + [1.0, 0, 0], p + [0, 1.0, 0]]))
-        return float(2.0 / (np.linalg.norm(q[1] - q[0]) + np.linalg.norm(q[2] - q[0])))
+        px_per_2mm = float(np.linalg.norm(q[1] - q[0]) + np.linalg.norm(q[2] - q[0]))
+        return 2.0 / px_per_2mm if px_per_2mm != 0.0 else float("inf")
 
     # --------------------------------------------------------- uncertainty
     @property
