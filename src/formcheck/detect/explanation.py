@@ -113,6 +113,13 @@ def outer_unconfirmed(sec: Section, role: str, width) -> bool:
     return not (width is not None and len(width) > 3 and width[3])
 
 
+def _chosen_for_outer(sec: Section) -> str:
+    return (
+        f"ambiguous: its cross-section was chosen for an outer top edge {sec.width_mm:.0f} mm beyond, a profile "
+        "width not confirmed by the fine fits"
+    )
+
+
 def unconfirmed_outer_choice(sec: Section, clean: dict, role: str, p) -> str | None:
     """Why a side chosen for an outer top edge at an unconfirmed width (:func:`outer_unconfirmed`),
     that edge not measured finely (``clean``: the roles found cleanly), is not decided where the edge
@@ -130,8 +137,7 @@ def unconfirmed_outer_choice(sec: Section, clean: dict, role: str, p) -> str | N
     if sec.runner_up < p.ambiguity * own:
         return None
     return (
-        f"ambiguous: its cross-section was chosen for an outer top edge {sec.width_mm:.0f} mm beyond, a profile "
-        f"width not confirmed by the fine fits, and that edge was not measured; its {ROLE_NAMES[role]} is barely "
+        f"{_chosen_for_outer(sec)}, and that edge was not measured; its {ROLE_NAMES[role]} is barely "
         f"seen (contrast {sec.contrast.get(role, 0.0):+.2f}), and without the outer edge another edge explains the "
         f"side as well (scores {own:.2f} and {sec.runner_up:.2f}); not measured"
     )
@@ -149,8 +155,7 @@ def unevenly_seen(sec: Section, role: str, seen_role: float, seen_outer: float |
     if seen_outer is None or seen_role >= SEEN_ALIKE_RATIO * seen_outer:
         return None
     return (
-        f"ambiguous: its cross-section was chosen for an outer top edge {sec.width_mm:.0f} mm beyond, a profile "
-        f"width not confirmed by the fine fits; that edge is seen along {100 * seen_outer:.0f}% of the side, its "
+        f"{_chosen_for_outer(sec)}; that edge is seen along {100 * seen_outer:.0f}% of the side, its "
         f"{ROLE_NAMES[role]} along {100 * seen_role:.0f}% only, and one profile's two top edges run together: the "
         "outer one may be the profile's inner edge and the other something before it; not measured"
     )

@@ -189,8 +189,8 @@ def _coarse_stage(img: FineImage, plan: GuidedPlan, p: GuidedParams, diag: dict,
         search_mm=p.coarse_search_mm, min_contrast=p.min_contrast, width_range_mm=w_range, strip_mm=p.strip_mm
     )
 
-    def evidence_of(cid, near=None, ready=None):
-        return _evidence(img, plan.grids[cid], faces[cid], gsd, p, kw, near, ready)
+    def evidence_of(cid, near=None):
+        return _evidence(img, plan.grids[cid], faces[cid], gsd, p, kw, near)
 
     def ahead(k: int, ev) -> None:  # the first side's likely fits, while the other sides' rows decode
         _fits_ahead(img, bands_of["outline"][k], z_of["outline"], gsd, plan.gsd_foot, ev, p)
@@ -270,13 +270,14 @@ def _evidence(img: FineImage, grids: list, faces: list, gsd: float, p, kw: dict,
     ``ready`` (:func:`detect`'s): the sides are taken in the order their grids' last rows decode,
     each once they have; ``ahead(k, evidence)`` is called with the first one's, while the next ones'
     rows decode."""
-    order = range(len(grids)) if ready is None else sorted(range(len(grids)), key=lambda k: grids[k].rows_read())
+    rows = [g.rows_read() for g in grids] if ready is not None else []
+    order = sorted(range(len(grids)), key=lambda k: rows[k]) if ready is not None else range(len(grids))
     out: list = [None] * len(grids)
     for i, k in enumerate(order):
         if ready is not None:
             if i == 1 and ahead is not None:
                 ahead(order[0], out[order[0]])
-            ready(grids[k].rows_read())
+            ready(rows[k])
         out[k] = gather(
             sample_side(img.gray, img.tr, grids[k]),
             max_angle_deg=p.max_angle_deg,

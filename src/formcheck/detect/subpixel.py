@@ -159,8 +159,7 @@ def fine_two_pass(img: FineImage, band, z, gsd, line: Line, s: int, p: GuidedPar
     only the normal window. Results are kept in ``img.fine_cache`` (the width pass and the side's
     measurement fit the same edges), and an edge already fitted whose line lies within half the
     window of this coarse line is taken as it is (:func:`_same_edge`)."""
-    h = fine_halfwidth_mm(gsd, p)
-    h1 = max(2 * h, 8.0)
+    h, h1 = _windows(gsd, p)
     edge, key = _keys(band, z, gsd, line, s)
     hit = img.fine_cache.get(key)
     if hit is None:
@@ -185,6 +184,12 @@ def fine_two_pass(img: FineImage, band, z, gsd, line: Line, s: int, p: GuidedPar
     return u, v, fit
 
 
+def _windows(gsd: float, p: GuidedParams) -> tuple[float, float]:
+    """Half-widths (mm) of a fit's normal window and of its wide first pass."""
+    h = fine_halfwidth_mm(gsd, p)
+    return h, max(2 * h, 8.0)
+
+
 def _keys(band: Band, z, gsd, line: Line, s: int) -> tuple:
     """The keys :func:`fine_two_pass` files a fit under: one per edge (band, plane, sign) and one per
     coarse line on it (with the ground sampling, which sets the windows)."""
@@ -198,8 +203,7 @@ def fit_ahead(img: FineImage, band: Band, z, gsd, line: Line, s: int, p: GuidedP
     :func:`fine_two_pass` takes it only where it would have made that very fit."""
     _, key = _keys(band, z, gsd, line, s)
     if key not in img.fine_cache and key not in img.guesses:
-        h = fine_halfwidth_mm(gsd, p)
-        img.guesses[key] = _fine_fit(img, band, z, gsd, line, s, p, h, max(2 * h, 8.0))
+        img.guesses[key] = _fine_fit(img, band, z, gsd, line, s, p, *_windows(gsd, p))
 
 
 def _same_edge(fitted, band: Band, line: Line, tol: float):

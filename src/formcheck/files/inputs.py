@@ -157,7 +157,7 @@ class ImageReading:
         if self._dec is None:
             self.finish()
             return
-        n = min(int(n_rows), self.rows.shape[0]) if self.rows is not None else 0
+        n = min(int(n_rows), self._dec.out.shape[0])
         while self._dec.rows_done < n and not self._done.is_set():
             time.sleep(0.0002)  # the GIL is released: the rows come from the other core
         if self._dec.rows_done < n:
