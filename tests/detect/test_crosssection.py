@@ -5,6 +5,7 @@ from __future__ import annotations
 from dataclasses import replace
 
 import numpy as np
+import pytest
 from bandkit import CLEAR, DV, KW, P, band, evidence
 
 from formcheck.detect.coarse import _propose_all, gather, step_windows_mm, with_outer_proposals
@@ -78,6 +79,47 @@ def test_one_line_alone_is_not_taken_for_either_top_edge():
     # a box-out's one edge is the concrete's boundary: its far edge lies inside the box-out
     box = secs["W1"][0]
     assert box.ambiguous is None and box.line is not None and abs(box.line.v0) < 3.0
+
+
+def test_a_profile_beyond_the_search_is_not_outranked_by_its_own_inner_face():
+    """A profile set 95 mm out, beyond the search (±80 mm): within the search, its inner face seen
+    edge-on (dark, from where its foot appears on the top plane) poses as a profile's dark top with
+    the true inner top edge as its outer one. The edges beyond the search explain the side as well:
+    it is ambiguous, with no alternative to decide for (nothing beyond the search is chosen), at a
+    learned width or a given one. Without the proposals beyond, the face would be measured."""
+    rng = np.random.default_rng(9)
+    ev = evidence(band([(-1e9, 2.6), (37.0, 1.8), (95.0, 4.0), (150.0, 2.6)], rng))
+    assert ev.beyond and all(abs(q.line.v0) > KW["search_mm"] for q in ev.beyond)
+    assert all(abs(q.line.v0) <= KW["search_mm"] for q in ev.proposals)
+    for width in (None, 58.0, 55.0):
+        sec = choose(ev, width, 3.0, roles_tie=True)
+        assert sec.ambiguous is not None and "beyond the search" in sec.ambiguous, (width, sec)
+        assert sec.alternative is None and abs(sec.runner_up_v0 - 95.0) < 3.0
+        blind = choose(replace(ev, beyond=[]), width, 3.0, roles_tie=True)
+        assert blind.ambiguous is None and blind.line is not None and abs(blind.line.v0 - 37.0) < 3.0
+
+
+@pytest.mark.parametrize(
+    "beyond, decided",
+    [
+        ([(118.0, 5.2), (121.0, 4.6), (170.0, 4.2)], True),  # a plotter line, a stain's edge
+        ([(100.0, 5.5), (150.0, 3.0)], False),  # the pallet's fixed steel edge, profile-like
+    ],
+)
+def test_what_lies_beyond_the_search_elsewhere_than_the_outer_top_edge_changes_no_choice(beyond, decided):
+    """A profile in place, both top edges seen, and beyond the search lesser lines, or a structure
+    that looks as much like a profile as it does (the pallet's fixed steel edge, 100 mm out): the
+    lines beyond are scored, do not stand on the profile's outer top edge, and change nothing. (With
+    the steel edge the side is ambiguous when the width is not known, as before: the profile's outer
+    top edge and the steel edge's near one then pose as a profile 40 mm wide, within the search.)"""
+    rng = np.random.default_rng(10)
+    ev = evidence(band([*CLEAR, *beyond], rng))
+    assert ev.beyond
+    for width in (None, 60.0):
+        sec = choose(ev, width, 3.0, roles_tie=True)
+        assert sec == choose(replace(ev, beyond=[]), width, 3.0, roles_tie=True)
+        if decided or width is not None:
+            assert sec.ambiguous is None and sec.line is not None and abs(sec.line.v0) < 3.0, (width, sec)
 
 
 def test_the_outer_proposals_score_only_the_widths_they_are_chosen_with():

@@ -217,3 +217,25 @@ def test_magnet_ends_a_learned_width_inside_a_profile_never_pose_as_its_inner_to
     true_mm = sc.truth["sides"]["right"]["offset_mm"]
     got = right.get("offset_mm")
     assert got is None or abs(got - true_mm) <= 2 * right["uncertainty"]["offset_mm"], (right, true_mm)
+
+
+@pytest.mark.parametrize("seed, k", [(1004, 0), (1005, 1)])
+def test_a_profile_set_a_width_out_beyond_the_search_is_never_read_as_in_place(seed, k):
+    """Found by the gross-error survey (``validate --scene gross``, scenes 4 and 5): a side set 60 mm
+    out, which with the panel's placement stands 84-86 mm from its design line, beyond the search
+    (±80 mm). Within the search, the profile's inner face, from where its foot appears on the top
+    plane, posed as a profile whose outer top edge was the true inner one: the side was measured
+    within 2-4 mm of where it stands undisplaced, with U 0.2 mm, so the panel's extent read as
+    designed: a side 60 mm off read as in place. Now the edges
+    beyond the search, scored too, make it ambiguous: not measured, or measured on the truth."""
+    offsets = [0.0] * 4
+    offsets[k] = 60.0
+    sc, d, cam = _protocol_case(seed, tuple(offsets))
+    r = formcheck.inspect(sc.image, d, cam)
+    assert r.verdict != "pass", r.reasons
+    name = ("top", "right", "bottom", "left")[k]
+    side = r.to_dict()["sides"][name]
+    true_mm = sc.truth["sides"][name]["offset_mm"]
+    assert abs(true_mm) > 80.0  # beyond the search, as in the survey
+    got = side.get("offset_mm")
+    assert got is None or abs(got - true_mm) <= 2 * side["uncertainty"]["offset_mm"], (side, true_mm)

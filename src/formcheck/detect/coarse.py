@@ -9,7 +9,7 @@ profile's other edges, for every profile width tried at once.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -155,6 +155,12 @@ class SideEvidence:
     search_mm: float = 80.0
     #: the bands' cumulative sums (top, foot or None), kept for the proposals added later
     sums: tuple | None = field(default=None, repr=False, compare=False)
+    #: Proposals from the lines found beyond the search (farther than ``search_mm`` from the design
+    #: line, where the band still reaches: outward, toward the formwork), scored alike. Never chosen:
+    #: one that the edges alone rank as high as the choice, on the choice's outer top edge, makes the
+    #: side ambiguous (a profile set farther off than the search reaches, whose inner face would
+    #: otherwise pose as a nearer one's top: :func:`formcheck.detect.crosssection.choose`).
+    beyond: list = field(default_factory=list, repr=False, compare=False)
 
 
 def gather(
@@ -194,11 +200,14 @@ def gather(
         cands += [
             ln for ln, _ in _lines(foot, S.u, S.v, dv, max_angle_deg=max_angle_deg, thr=thr, min_support=min_support)
         ]
+    far = _dedupe([c for c in cands if abs(c.v0) > search_mm], max(2.0, 1.5 * dv))
     cands = _dedupe([c for c in cands if abs(c.v0) <= search_mm], max(2.0, 1.5 * dv))
     ev = SideEvidence(S, lines_top, [], face_w, search_mm=search_mm)
     sums = (BandSums(top, S), None if foot is None else BandSums(foot, S))
     props = _propose_all(ev, *sums, cands, min_contrast, width_range_mm, strip_mm, near)
-    return SideEvidence(S, lines_top, props, face_w, None if props else "no straight edge along it", search_mm, sums)
+    beyond = _propose_all(ev, *sums, far, min_contrast, width_range_mm, strip_mm, near) if props else []
+    why = None if props else "no straight edge along it"
+    return SideEvidence(S, lines_top, props, face_w, why, search_mm, sums, beyond)
 
 
 def _dedupe(lines: list, tol: float) -> list:
@@ -236,7 +245,7 @@ def with_outer_proposals(
         if abs(ln.v0) <= search_mm and all(abs(ln.v0 - h.v0) > max(2.0, 1.5 * S.dv) for h in have)
     ]
     props = ev.proposals + _propose_all(ev, top, foot, new, min_contrast, width_range_mm, strip_mm, (width, tol))
-    return SideEvidence(S, ev.lines_top, props, ev.face_w, ev.reason, ev.search_mm, ev.sums)
+    return replace(ev, proposals=props)
 
 
 def step_windows_mm(dv: float) -> tuple[float, float]:

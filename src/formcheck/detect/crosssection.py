@@ -198,6 +198,19 @@ def choose(
         if abs(q[0].line.v0 - p.line.v0) > apart:
             runner, runner_v0, alt = q[1], q[0].line.v0, q
             break
+    far = (
+        None
+        if prior_decided or score <= 0
+        else _beyond_rival(ev, p, edges_only[id(p)], (width, tol), w_used, roles_tie)
+    )
+    if far is not None:
+        # the search is a prior as well: what lies beyond it is never chosen, and may not be outranked
+        reason = (
+            f"an edge {far.line.v0:+.0f} mm from the design line, beyond the search (±{ev.search_mm:g} mm), "
+            "explains it as well as any within: the profile may stand farther off than the search reaches"
+        )
+        sec = _section(scored[0], max(runner, score), far.line.v0, None)
+        return replace(sec, ambiguous=reason)
     if prior_decided:
         alt = next(t for t in scored if t[0] is raw)
         runner, runner_v0 = max(runner, score), raw.line.v0
@@ -209,6 +222,22 @@ def choose(
     if score <= 0:
         return Section(None, _contrast(scored[0]), {}, reason="no edge with the profile's cross-section along it")
     return _section(scored[0], runner, runner_v0, alt)
+
+
+def _beyond_rival(ev: SideEvidence, p, e_p: float, width_tol: tuple, w_used, roles_tie: bool):
+    """The first of ``ev.beyond`` whose inner top edge is the outer top edge the choice ``p`` was
+    credited with (``w_used`` beyond it; with ``roles_tie``, an outline's side) and whose edges alone
+    score at least ``e_p`` (``p``'s), or None: a profile set a width farther off than the search
+    reaches, whose inner face would otherwise pose as a nearer profile's top. A structure beyond the
+    search elsewhere (a fixed steel edge) is no such rival: within the search it would be one
+    (:func:`choose`), but there the panel's placement has to be taken on trust somewhere."""
+    if not roles_tie or w_used is None:
+        return None
+    reach = step_windows_mm(ev.samples.dv)[1]
+    for q in ev.beyond:
+        if abs(abs(q.line.v0 - p.line.v0) - w_used) <= reach and q.score(*width_tol)[0] - q.prior >= e_p - 1e-6:
+            return q
+    return None
 
 
 def _contrast(t: tuple) -> dict:
