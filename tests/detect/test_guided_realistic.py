@@ -186,21 +186,7 @@ def test_a_foot_on_the_border_of_the_profiles_shadow_never_passes_a_panel_8_mm_o
     assert bottom["offset_mm"] is None or abs(bottom["offset_mm"] - true_mm) <= 2 * bottom["uncertainty"]["offset_mm"]
 
 
-@pytest.mark.parametrize(
-    "right_mm",
-    [
-        38.0,
-        8.0,
-        pytest.param(
-            30.0,
-            marks=pytest.mark.xfail(
-                strict=True,
-                reason="issue 7: here the magnets hide more of the true inner top edge (seen along 56 % of the "
-                "side, the magnet ends along 42 %, a ratio of 0.75): measured 39 mm inside",
-            ),
-        ),
-    ],
-)
+@pytest.mark.parametrize("right_mm", [38.0, 8.0, 30.0])
 def test_magnet_ends_a_learned_width_inside_a_profile_never_pose_as_its_inner_top_edge(right_mm):
     """Found by the gross-error survey (``validate --scene gross``, its scene 3, seed 1003): magnets
     stand in the panel before the right profile, and their ends, with the strip between them and the
@@ -210,10 +196,13 @@ def test_magnet_ends_a_learned_width_inside_a_profile_never_pose_as_its_inner_to
     set 39 mm out, it would have read as in place. Set 38 mm out, the ends are barely seen (contrast
     -0.06; ``explanation.unconfirmed_outer_choice``); set 8 mm out, they are clear, with a rebar line
     under them as the foot, but seen along 40 % of the side where the true edge is along 84 %
-    (``explanation.unevenly_seen``): the side is now not measured."""
+    (``explanation.unevenly_seen``); set 30 mm out, the magnets hide more of the true edge (seen
+    along 56 % of the side, the ends along 42 %), but the side rests on its foot, a rebar line,
+    which the first rule no longer takes on trust however clear. The side is now not measured (set
+    38 mm out, no side of the panel is: the others too rest on a foot chosen at that width)."""
     sc, d, cam = _protocol_case(1003, (0.0, right_mm, 0.0, 0.0))
     r = formcheck.inspect(sc.image, d, cam).to_dict()
-    right = r["sides"]["right"]
+    right = r["sides"].get("right", {})  # none when no side is measured (the panel not found)
     true_mm = sc.truth["sides"]["right"]["offset_mm"]
     got = right.get("offset_mm")
     assert got is None or abs(got - true_mm) <= 2 * right["uncertainty"]["offset_mm"], (right, true_mm)

@@ -10,7 +10,7 @@ import pytest
 from formcheck.detect import explanation, side
 from formcheck.detect.bands import Band, Line
 from formcheck.detect.combine import Fit, combine, lone_check
-from formcheck.detect.crosssection import Section
+from formcheck.detect.crosssection import ROLE_NAMES, Section
 from formcheck.detect.params import GuidedParams
 
 U = np.linspace(20.0, 2980.0, 400)
@@ -641,19 +641,29 @@ def test_top_edges_that_are_not_one_profiles_need_their_foot_to_be_measured(monk
 
 
 @pytest.mark.parametrize(
-    "width, outer_term, runner_up, outer_fit, top, measured",
+    "width, outer_term, runner_up, outer_fit, top, measured, role",
     [
-        (None, 0.9, 0.8, False, -0.06, False),  # no fine width: the outer edge that chose it is not measured
-        ((41.0, 2.5, 2, False), 0.9, 0.8, False, -0.06, False),  # learned, not confirmed
-        ((41.0, 0.2, 2, True), 0.9, 0.8, False, -0.06, True),  # confirmed: the outer edge is the profile's
-        (None, 0.9, 0.3, False, -0.06, True),  # its own edges beat the runner-up without the outer one
-        (None, 0.0, 0.8, False, -0.06, True),  # chosen without an outer edge
-        ((41.0, 2.5, 2, False), 0.9, 0.8, True, -0.06, True),  # the outer edge measured too: the width gap checks it
-        (None, 0.9, 0.8, False, -0.3, True),  # an inner top edge of clear contrast is a profile's in its own right
+        (None, 0.9, 0.8, False, -0.06, False, "top"),  # no fine width: the outer edge that chose it is not measured
+        ((41.0, 2.5, 2, False), 0.9, 0.8, False, -0.06, False, "top"),  # learned, not confirmed
+        ((41.0, 0.2, 2, True), 0.9, 0.8, False, -0.06, True, "top"),  # confirmed: the outer edge is the profile's
+        (None, 0.9, 0.3, False, -0.06, True, "top"),  # its own edges beat the runner-up without the outer one
+        (None, 0.0, 0.8, False, -0.06, True, "top"),  # chosen without an outer edge
+        ((41.0, 2.5, 2, False), 0.9, 0.8, True, -0.06, True, "top"),  # the outer edge measured too: the width gap
+        (
+            None,
+            0.9,
+            0.8,
+            False,
+            -0.3,
+            True,
+            "top",
+        ),  # an inner top edge of clear contrast is a profile's in its own right
+        (None, 0.9, 0.8, False, -0.5, False, "foot"),  # a foot, however clear: a rebar line on the table poses as one
+        ((41.0, 0.2, 2, True), 0.9, 0.8, False, -0.5, True, "foot"),  # at a confirmed width it is the profile's
     ],
 )
 def test_a_side_chosen_for_an_outer_edge_at_an_unconfirmed_width_must_be_told_without_it(
-    monkeypatch, width, outer_term, runner_up, outer_fit, top, measured
+    monkeypatch, width, outer_term, runner_up, outer_fit, top, measured, role
 ):
     """The coarse choice credited an outer top edge a width beyond its inner one (score 1.39, of which
     0.9 is the outer edge's). Where that width is not the design's nor confirmed finely, the edge may
@@ -661,9 +671,12 @@ def test_a_side_chosen_for_an_outer_edge_at_an_unconfirmed_width_must_be_told_wi
     realistic rectangle's side, set 38 mm out, was measured 39.7 mm inside it, U 0.19 mm). Where the
     inner top edge is barely seen (below twice the least contrast), the side's own edges must then
     beat the runner-up (0.8) without the outer one, as a decided side's do (by the ambiguity ratio,
-    0.85)."""
+    0.85). So must a side carried by its foot, however clear: found by ``validate --scene gross``
+    (scene 3, the bottom side 30 mm out), a rebar line on the table posed as the foot of a profile
+    whose outer top edge, at a learned width of 56 mm (the true one is 76), was where the true
+    profile's inner face begins: measured 76 mm inside the truth."""
     clean = {**_fit(1.0, 1e-4), "n": 380, "rms": 0.05, "off_line": None, "inliers": np.arange(400)}
-    fits = {"top": Fit(U, U, clean, -200.0, 1.5)}
+    fits = {role: Fit(U, U, clean, -200.0 if role == "top" else 0.0, 1.5)}
     if outer_fit:
         w = width[0] if width else 41.0
         fits["outer"] = Fit(U, U, {**clean, "beta": np.array([1.0 + w, 1e-4])}, -200.0, 1.5)
@@ -677,7 +690,7 @@ def test_a_side_chosen_for_an_outer_edge_at_an_unconfirmed_width_must_be_told_wi
             return np.zeros((len(pts), 2))
 
     img = type("Img", (), {"camera": _Cam()})()
-    contrast = {"top": top, "outer": 1.33}
+    contrast = {role: top, "outer": 1.33}
     pol = {r: (1 if c > 0 else -1) for r, c in contrast.items()}
     sec = Section(
         Line(1.0, 1e-4, 1500.0),
@@ -691,12 +704,13 @@ def test_a_side_chosen_for_an_outer_edge_at_an_unconfirmed_width_must_be_told_wi
     band = Band(np.zeros(2), np.array([1.0, 0.0]), np.array([0.0, -1.0]), 3000.0)
     r = side.measure_side(img, band, sec, (None, None), -200.0, 1.5, 1.5, width, GuidedParams())
     if measured:
-        assert r.reason is None and "inner top edge" in r.diag["edges_used"], r.reason
+        assert r.reason is None and ROLE_NAMES[role] in r.diag["edges_used"], r.reason
     else:
         assert r.reason is not None and r.reason.startswith("ambiguous: its cross-section was chosen for an outer"), (
             r.reason
         )
-        assert "barely seen (contrast -0.06)" in r.reason and "(scores 0.49 and 0.80)" in r.reason
+        seen = "barely seen (contrast -0.06)" if role == "top" else "rests on its inner foot (contrast -0.50)"
+        assert seen in r.reason and "(scores 0.49 and 0.80)" in r.reason
 
 
 @pytest.mark.parametrize(

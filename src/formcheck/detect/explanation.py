@@ -123,23 +123,29 @@ def _chosen_for_outer(sec: Section) -> str:
 def unconfirmed_outer_choice(sec: Section, clean: dict, role: str, p) -> str | None:
     """Why a side chosen for an outer top edge at an unconfirmed width (:func:`outer_unconfirmed`),
     that edge not measured finely (``clean``: the roles found cleanly), is not decided where the edge
-    that carries it (``role``) is barely seen, or None (``p``:
+    that carries it (``role``) is barely seen or is its foot, or None (``p``:
     :class:`~formcheck.detect.params.GuidedParams`).
 
-    Where the carrying edge has clear contrast (twice ``min_contrast``, as the sides that measure a
-    width), it is a profile's edge in its own right; where it is barely seen, the side's own edges,
+    A top edge with clear contrast (twice ``min_contrast``, as the sides that measure a width) is a
+    profile's edge in its own right. One barely seen, or a foot (a line on the table: a rebar line, a
+    shadow's border, a plotter line pose as one, however clear), is not: the side's own edges,
     without the outer one, must still beat the runner-up explanation as a decided side does
     (:func:`formcheck.detect.side.ambiguity`). Where the outer edge was measured finely,
     :func:`formcheck.detect.combine.width_gap` checks the pair instead."""
-    if "outer" in clean or abs(sec.contrast.get(role, 0.0)) >= 2.0 * p.min_contrast:
+    c = sec.contrast.get(role, 0.0)
+    if "outer" in clean or (role != "foot" and abs(c) >= 2.0 * p.min_contrast):
         return None
     own = sec.score - sec.outer_term
     if sec.runner_up < p.ambiguity * own:
         return None
+    what = (
+        f"it rests on its {ROLE_NAMES[role]} (contrast {c:+.2f}), which a line on the table can pose as"
+        if role == "foot"
+        else f"its {ROLE_NAMES[role]} is barely seen (contrast {c:+.2f})"
+    )
     return (
-        f"{_chosen_for_outer(sec)}, and that edge was not measured; its {ROLE_NAMES[role]} is barely "
-        f"seen (contrast {sec.contrast.get(role, 0.0):+.2f}), and without the outer edge another edge explains the "
-        f"side as well (scores {own:.2f} and {sec.runner_up:.2f}); not measured"
+        f"{_chosen_for_outer(sec)}, and that edge was not measured; {what}, and without the outer edge "
+        f"another edge explains the side as well (scores {own:.2f} and {sec.runner_up:.2f}); not measured"
     )
 
 
