@@ -83,12 +83,16 @@ def test_one_line_alone_is_not_taken_for_either_top_edge():
 
 def test_a_profile_beyond_the_search_is_not_outranked_by_its_own_inner_face():
     """A profile set 95 mm out, beyond the search (±80 mm): within the search, its inner face seen
-    edge-on (dark, from where its foot appears on the top plane) poses as a profile's dark top with
-    the true inner top edge as its outer one. The edges beyond the search explain the side as well:
-    it is ambiguous, with no alternative to decide for (nothing beyond the search is chosen), at a
-    learned width or a given one. Without the proposals beyond, the face would be measured."""
+    edge-on (dark, from where its foot appears on the top plane, 58 mm before it) poses as a
+    profile's dark top with the true inner top edge as its outer one. The profile beyond explains
+    the line that phantom rests on (its foot) and its edges explain the side as well: it is
+    ambiguous, with no alternative to decide for (nothing beyond the search is chosen), at a learned
+    width or a given one. Without the proposals beyond, the face would be measured."""
     rng = np.random.default_rng(9)
-    ev = evidence(band([(-1e9, 2.6), (37.0, 1.8), (95.0, 4.0), (150.0, 2.6)], rng))
+    top = band([(-1e9, 2.6), (37.0, 1.8), (95.0, 4.0), (150.0, 2.6)], rng)
+    # on the table's band: the foot at 95, then the inner face and the top a parallax (58 mm) beyond
+    foot = band([(-1e9, 2.6), (95.0, 1.8), (153.0, 4.0), (208.0, 2.6)], rng)
+    ev = evidence(top, foot, parallax=-58.0)
     assert ev.beyond and all(abs(q.line.v0) > KW["search_mm"] for q in ev.beyond)
     assert all(abs(q.line.v0) <= KW["search_mm"] for q in ev.proposals)
     for width in (None, 58.0, 55.0):
@@ -97,6 +101,25 @@ def test_a_profile_beyond_the_search_is_not_outranked_by_its_own_inner_face():
         assert sec.alternative is None and abs(sec.runner_up_v0 - 95.0) < 3.0
         blind = choose(replace(ev, beyond=[]), width, 3.0, roles_tie=True)
         assert blind.ambiguous is None and blind.line is not None and abs(blind.line.v0 - 37.0) < 3.0
+
+
+def test_a_profile_set_inward_beyond_the_search_is_not_outranked_through_the_table_band():
+    """A profile set a width inward beyond the search (inner top edge at -88 mm, width 60, its inner
+    face 18 mm wide on the bands): on the table's band its top appears 18 mm outward, from -70 to
+    -10, and its two ends pose as feet within the search. The one at -70 is chosen, with no other
+    edge of its own to stand on than lines of that profile; the profile beyond explains the line as
+    well (its top edge, seen on the table plane), so the side is ambiguous. Without the proposals
+    beyond it would be measured 18 mm off the truth."""
+    rng = np.random.default_rng(11)
+    top = band([(-1e9, 1.8), (-88.0, 4.0), (-28.0, 2.5)], rng)
+    foot = band([(-1e9, 2.5), (-88.0, 1.8), (-70.0, 4.0), (-10.0, 2.5)], rng)
+    ev = evidence(top, foot, parallax=-18.0)
+    assert any(abs(q.line.v0 + 88.0) < 3.0 for q in ev.beyond)
+    sec = choose(ev, None, 3.0, roles_tie=True)
+    assert sec.ambiguous is not None and "beyond the search" in sec.ambiguous, sec
+    assert abs(sec.runner_up_v0 + 88.0) < 3.0
+    blind = choose(replace(ev, beyond=[]), None, 3.0, roles_tie=True)
+    assert blind.ambiguous is None and blind.line is not None and abs(blind.line.v0 + 70.0) < 3.0
 
 
 @pytest.mark.parametrize(

@@ -208,17 +208,19 @@ def test_magnet_ends_a_learned_width_inside_a_profile_never_pose_as_its_inner_to
     assert got is None or abs(got - true_mm) <= 2 * right["uncertainty"]["offset_mm"], (right, true_mm)
 
 
-@pytest.mark.parametrize("seed, k", [(1004, 0), (1005, 1)])
-def test_a_profile_set_a_width_out_beyond_the_search_is_never_read_as_in_place(seed, k):
+@pytest.mark.parametrize("seed, k, off_mm", [(1004, 0, 60.0), (1005, 1, 60.0), (1005, 3, -60.0), (1004, 2, -60.0)])
+def test_a_profile_set_a_width_off_beyond_the_search_is_never_read_as_in_place(seed, k, off_mm):
     """Found by the gross-error survey (``validate --scene gross``, scenes 4 and 5): a side set 60 mm
-    out, which with the panel's placement stands 84-86 mm from its design line, beyond the search
-    (±80 mm). Within the search, the profile's inner face, from where its foot appears on the top
-    plane, posed as a profile whose outer top edge was the true inner one: the side was measured
-    within 2-4 mm of where it stands undisplaced, with U 0.2 mm, so the panel's extent read as
-    designed: a side 60 mm off read as in place. Now the edges
-    beyond the search, scored too, make it ambiguous: not measured, or measured on the truth."""
+    off, which with the panel's placement stands 84-86 mm from its design line, beyond the search
+    (±80 mm). Within the search, lines of that profile posed as a nearer one: set outward, its inner
+    face, from where its foot appears on the top plane, as a profile's top whose outer top edge was
+    the true inner one (measured within 2-4 mm of where the side stands undisplaced, with U 0.2 mm,
+    so the panel's extent read as designed: a side 60 mm off read as in place); set inward, its
+    outer top edge, seen on the table plane a parallax away, as an inner foot (79 mm off). Now the
+    edges beyond the search, scored too, make the side ambiguous: not measured, or measured on the
+    truth."""
     offsets = [0.0] * 4
-    offsets[k] = 60.0
+    offsets[k] = off_mm
     sc, d, cam = _protocol_case(seed, tuple(offsets))
     r = formcheck.inspect(sc.image, d, cam)
     assert r.verdict != "pass", r.reasons

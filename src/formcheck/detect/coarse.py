@@ -161,6 +161,8 @@ class SideEvidence:
     #: side ambiguous (a profile set farther off than the search reaches, whose inner face would
     #: otherwise pose as a nearer one's top: :func:`formcheck.detect.crosssection.choose`).
     beyond: list = field(default_factory=list, repr=False, compare=False)
+    #: the least contrast of an edge (log light) the proposals were scored with
+    min_contrast: float = 0.0
 
 
 def gather(
@@ -207,7 +209,7 @@ def gather(
     props = _propose_all(ev, *sums, cands, min_contrast, width_range_mm, strip_mm, near)
     beyond = _propose_all(ev, *sums, far, min_contrast, width_range_mm, strip_mm, near) if props else []
     why = None if props else "no straight edge along it"
-    return SideEvidence(S, lines_top, props, face_w, why, search_mm, sums, beyond)
+    return SideEvidence(S, lines_top, props, face_w, why, search_mm, sums, beyond, min_contrast)
 
 
 def _dedupe(lines: list, tol: float) -> list:

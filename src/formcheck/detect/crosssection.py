@@ -201,7 +201,7 @@ def choose(
     far = (
         None
         if prior_decided or score <= 0
-        else _beyond_rival(ev, p, edges_only[id(p)], (width, tol), w_used, roles_tie)
+        else _beyond_rival(ev, p, edges_only[id(p)], (width, tol), w_used, outer, roles_tie)
     )
     if far is not None:
         # the search is a prior as well: what lies beyond it is never chosen, and may not be outranked
@@ -224,20 +224,47 @@ def choose(
     return _section(scored[0], runner, runner_v0, alt)
 
 
-def _beyond_rival(ev: SideEvidence, p, e_p: float, width_tol: tuple, w_used, roles_tie: bool):
-    """The first of ``ev.beyond`` whose inner top edge is the outer top edge the choice ``p`` was
-    credited with (``w_used`` beyond it; with ``roles_tie``, an outline's side) and whose edges alone
-    score at least ``e_p`` (``p``'s), or None: a profile set a width farther off than the search
-    reaches, whose inner face would otherwise pose as a nearer profile's top. A structure beyond the
-    search elsewhere (a fixed steel edge) is no such rival: within the search it would be one
-    (:func:`choose`), but there the panel's placement has to be taken on trust somewhere."""
-    if not roles_tie or w_used is None:
+def _beyond_rival(ev: SideEvidence, p, e_p: float, width_tol: tuple, w_used, outer: float, roles_tie: bool):
+    """The first of ``ev.beyond`` that explains a line the choice ``p`` rests on, on an outline's side
+    (``roles_tie``), and whose edges alone score at least ``e_p`` (``p``'s), or None.
+
+    The lines are on the top plane's band (:func:`_lines_of`). ``p`` rests on its inner top edge and
+    its foot where they are seen, on its outer top edge (``w_used`` beyond, step ``outer``) only
+    where neither is. A profile set a width farther off than the search reaches makes a nearer
+    phantom of its own lines: its foot, seen on the top plane, as the phantom's inner top edge (the
+    inner face between as its top), or its outer top edge, seen on the table plane, as the
+    phantom's foot. A structure beyond the search that explains no line the side rests on (a fixed
+    steel edge, whose foot may fall on the profile's outer edge) is no such rival: within the search
+    it would be one (:func:`choose`), but the panel's placement has to be taken on trust somewhere."""
+    if not roles_tie or not ev.beyond:
         return None
     reach = step_windows_mm(ev.samples.dv)[1]
+    mine = _lines_of(p, None, ev.face_w, ev.min_contrast)
+    if not mine and w_used is not None and np.isfinite(outer) and abs(outer) >= ev.min_contrast:
+        mine = [p.line.v0 + w_used]
     for q in ev.beyond:
-        if abs(abs(q.line.v0 - p.line.v0) - w_used) <= reach and q.score(*width_tol)[0] - q.prior >= e_p - 1e-6:
+        s_q, w_q, o_q = q.score(*width_tol)
+        if s_q - q.prior < e_p - 1e-6:
+            continue
+        theirs = _lines_of(
+            q, w_q if np.isfinite(o_q) and abs(o_q) >= ev.min_contrast else None, ev.face_w, ev.min_contrast
+        )
+        if any(abs(a - b) <= reach for a in mine for b in theirs):
             return q
     return None
+
+
+def _lines_of(q, width, face_w: float, min_contrast: float) -> list[float]:
+    """Where a proposal's seen edges appear on the top plane's band (mm): its inner top edge, its
+    outer top edge ``width`` beyond (None: not seen) and its foot, which the inner face's parallax
+    (``face_w``) puts that much before it there."""
+    v0 = q.line.v0
+    out = [v0] if abs(q.contrast.get("top", 0.0)) >= min_contrast else []
+    if width is not None:
+        out.append(v0 + width)
+    if face_w > 0 and abs(q.contrast.get("foot", 0.0)) >= min_contrast:
+        out.append(v0 - face_w)
+    return out
 
 
 def _contrast(t: tuple) -> dict:
