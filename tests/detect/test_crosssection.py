@@ -93,13 +93,13 @@ def test_a_profile_beyond_the_search_is_not_outranked_by_its_own_inner_face():
     # on the table's band: the foot at 95, then the inner face and the top a parallax (58 mm) beyond
     foot = band([(-1e9, 2.6), (95.0, 1.8), (153.0, 4.0), (208.0, 2.6)], rng)
     ev = evidence(top, foot, parallax=-58.0)
-    assert ev.beyond and all(abs(q.line.v0) > KW["search_mm"] for q in ev.beyond)
+    assert ev.beyond() and all(abs(q.line.v0) > KW["search_mm"] for q in ev.beyond())
     assert all(abs(q.line.v0) <= KW["search_mm"] for q in ev.proposals)
     for width in (None, 58.0, 55.0):
         sec = choose(ev, width, 3.0, roles_tie=True)
         assert sec.ambiguous is not None and "beyond the search" in sec.ambiguous, (width, sec)
         assert sec.alternative is None and abs(sec.runner_up_v0 - 95.0) < 3.0
-        blind = choose(replace(ev, beyond=[]), width, 3.0, roles_tie=True)
+        blind = choose(replace(ev, far=()), width, 3.0, roles_tie=True)
         assert blind.ambiguous is None and blind.line is not None and abs(blind.line.v0 - 37.0) < 3.0
 
 
@@ -114,11 +114,11 @@ def test_a_profile_set_inward_beyond_the_search_is_not_outranked_through_the_tab
     top = band([(-1e9, 1.8), (-88.0, 4.0), (-28.0, 2.5)], rng)
     foot = band([(-1e9, 2.5), (-88.0, 1.8), (-70.0, 4.0), (-10.0, 2.5)], rng)
     ev = evidence(top, foot, parallax=-18.0)
-    assert any(abs(q.line.v0 + 88.0) < 3.0 for q in ev.beyond)
+    assert any(abs(q.line.v0 + 88.0) < 3.0 for q in ev.beyond())
     sec = choose(ev, None, 3.0, roles_tie=True)
     assert sec.ambiguous is not None and "beyond the search" in sec.ambiguous, sec
     assert abs(sec.runner_up_v0 + 88.0) < 3.0
-    blind = choose(replace(ev, beyond=[]), None, 3.0, roles_tie=True)
+    blind = choose(replace(ev, far=()), None, 3.0, roles_tie=True)
     assert blind.ambiguous is None and blind.line is not None and abs(blind.line.v0 + 70.0) < 3.0
 
 
@@ -137,10 +137,10 @@ def test_what_lies_beyond_the_search_elsewhere_than_the_outer_top_edge_changes_n
     top edge and the steel edge's near one then pose as a profile 40 mm wide, within the search.)"""
     rng = np.random.default_rng(10)
     ev = evidence(band([*CLEAR, *beyond], rng))
-    assert ev.beyond
+    assert ev.beyond()
     for width in (None, 60.0):
         sec = choose(ev, width, 3.0, roles_tie=True)
-        assert sec == choose(replace(ev, beyond=[]), width, 3.0, roles_tie=True)
+        assert sec == choose(replace(ev, far=()), width, 3.0, roles_tie=True)
         if decided or width is not None:
             assert sec.ambiguous is None and sec.line is not None and abs(sec.line.v0) < 3.0, (width, sec)
 

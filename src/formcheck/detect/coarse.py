@@ -155,14 +155,29 @@ class SideEvidence:
     search_mm: float = 80.0
     #: the bands' cumulative sums (top, foot or None), kept for the proposals added later
     sums: tuple | None = field(default=None, repr=False, compare=False)
-    #: Proposals from the lines found beyond the search (farther than ``search_mm`` from the design
-    #: line, where the band still reaches: outward, toward the formwork), scored alike. Never chosen:
-    #: one that the edges alone rank as high as the choice, on the choice's outer top edge, makes the
-    #: side ambiguous (a profile set farther off than the search reaches, whose inner face would
-    #: otherwise pose as a nearer one's top: :func:`formcheck.detect.crosssection.choose`).
-    beyond: list = field(default_factory=list, repr=False, compare=False)
+    #: The lines found beyond the search (farther than ``search_mm`` from the design line, where the
+    #: band still reaches), for :meth:`beyond`.
+    far: tuple = field(default=(), repr=False, compare=False)
     #: the least contrast of an edge (log light) the proposals were scored with
     min_contrast: float = 0.0
+    #: what :func:`gather` scored with: ``(width_range_mm, strip_mm, near)``
+    scoring: tuple = field(default=(), repr=False, compare=False)
+
+    def beyond(self, width: float | None = None, tol: float = 0.0, lines=None) -> list:
+        """Proposals from the lines beyond the search (``lines``, a part of :attr:`far`; all when
+        None), scored alike: at the widths that count as ``width`` within ±``tol`` (every width when
+        None; :func:`gather`'s ``near`` where it had one). Never chosen: one that explains a line the
+        choice rests on, as well, makes the side ambiguous (a profile set farther off than the search
+        reaches, whose own lines would otherwise pose as a nearer one:
+        :func:`formcheck.detect.crosssection.choose`)."""
+        lines = list(self.far if lines is None else lines)
+        if not lines or self.sums is None:
+            return []
+        w_range, strip_mm, near = self.scoring
+        if near is None and width is not None:
+            near = (width, tol)  # a proposal's score at a width is the same, whatever else is scored
+        top, foot = self.sums
+        return _propose_all(self, top, foot, lines, self.min_contrast, w_range, strip_mm, near)
 
 
 def gather(
@@ -207,9 +222,11 @@ def gather(
     ev = SideEvidence(S, lines_top, [], face_w, search_mm=search_mm)
     sums = (BandSums(top, S), None if foot is None else BandSums(foot, S))
     props = _propose_all(ev, *sums, cands, min_contrast, width_range_mm, strip_mm, near)
-    beyond = _propose_all(ev, *sums, far, min_contrast, width_range_mm, strip_mm, near) if props else []
     why = None if props else "no straight edge along it"
-    return SideEvidence(S, lines_top, props, face_w, why, search_mm, sums, beyond, min_contrast)
+    far_t = tuple(far) if props else ()
+    return SideEvidence(
+        S, lines_top, props, face_w, why, search_mm, sums, far_t, min_contrast, (width_range_mm, strip_mm, near)
+    )
 
 
 def _dedupe(lines: list, tol: float) -> list:

@@ -35,7 +35,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from .bands import Line
-from .coarse import SideEvidence, step_windows_mm, with_outer_proposals
+from .coarse import WIDTH_STEP, SideEvidence, step_windows_mm, with_outer_proposals
 from .foreign import set_aside
 
 __all__ = ["ROLE_NAMES", "Section", "width_candidates", "size_adjustments", "choose", "choose_all"]
@@ -225,7 +225,7 @@ def choose(
 
 
 def _beyond_rival(ev: SideEvidence, p, e_p: float, width_tol: tuple, w_used, outer: float, roles_tie: bool):
-    """The first of ``ev.beyond`` that explains a line the choice ``p`` rests on, on an outline's side
+    """The first of ``ev.beyond()`` that explains a line the choice ``p`` rests on, on an outline's side
     (``roles_tie``), and whose edges alone score at least ``e_p`` (``p``'s), or None.
 
     The lines are on the top plane's band (:func:`_lines_of`). ``p`` rests on its inner top edge and
@@ -236,13 +236,26 @@ def _beyond_rival(ev: SideEvidence, p, e_p: float, width_tol: tuple, w_used, out
     phantom's foot. A structure beyond the search that explains no line the side rests on (a fixed
     steel edge, whose foot may fall on the profile's outer edge) is no such rival: within the search
     it would be one (:func:`choose`), but the panel's placement has to be taken on trust somewhere."""
-    if not roles_tie or not ev.beyond:
+    if not roles_tie or not ev.far:
         return None
     reach = step_windows_mm(ev.samples.dv)[1]
     mine = _lines_of(p, None, ev.face_w, ev.min_contrast)
     if not mine and w_used is not None and np.isfinite(outer) and abs(outer) >= ev.min_contrast:
         mine = [p.line.v0 + w_used]
-    for q in ev.beyond:
+    # only the lines that could stand where the choice's do are scored (each line's score is its own)
+    width, tol = width_tol
+    slack = reach + (max(tol, 0.5 * WIDTH_STEP * ev.samples.dv) + 1e-6 if width is not None else 0.0)
+
+    def may(v0: float) -> bool:
+        return any(
+            abs(v0 - m) <= reach
+            or (ev.face_w > 0 and abs(v0 - ev.face_w - m) <= reach)
+            or width is None
+            or abs(v0 + width - m) <= slack
+            for m in mine
+        )
+
+    for q in ev.beyond(width, tol, [ln for ln in ev.far if may(ln.v0)]):
         s_q, w_q, o_q = q.score(*width_tol)
         if s_q - q.prior < e_p - 1e-6:
             continue
