@@ -122,6 +122,20 @@ def test_a_profile_set_inward_beyond_the_search_is_not_outranked_through_the_tab
     assert blind.ambiguous is None and blind.line is not None and abs(blind.line.v0 + 70.0) < 3.0
 
 
+def test_the_same_edge_found_again_beyond_the_search_is_no_rival():
+    """A profile standing at the search's end (79 mm out): should its inner top edge be found again
+    just beyond (80.5 mm, the lines inside and beyond the search are told apart separately), that
+    line explains the side as well as the choice, but it is the same edge, not another explanation
+    (as :func:`choose` holds within the search)."""
+    rng = np.random.default_rng(12)
+    ev = evidence(band([(-1e9, 2.0), (79.0, 5.5), (139.0, 4.6)], rng))
+    sec = choose(ev, 60.0, 3.0, roles_tie=True)
+    assert sec.ambiguous is None and sec.line is not None and abs(sec.line.v0 - 79.0) < 3.0, sec
+    again = replace(ev, far=(sec.line.shifted(80.5 - sec.line.v0),) + ev.far)
+    assert again.beyond(60.0, 3.0)[0].score(60.0, 3.0)[0] - again.beyond(60.0, 3.0)[0].prior > 0.0
+    assert choose(again, 60.0, 3.0, roles_tie=True) == sec
+
+
 @pytest.mark.parametrize(
     "beyond, decided",
     [

@@ -255,7 +255,9 @@ def _beyond_rival(ev: SideEvidence, p, e_p: float, width_tol: tuple, w_used, out
             for m in mine
         )
 
-    for q in ev.beyond(width, tol, [ln for ln in ev.far if may(ln.v0)]):
+    apart = max(10.0, 1.8 * reach)  # as choose(): the same edge found again is no other explanation
+    lines = [ln for ln in ev.far if abs(ln.v0 - p.line.v0) > apart and may(ln.v0)]
+    for q in ev.beyond(width, tol, lines):
         s_q, w_q, o_q = q.score(*width_tol)
         if s_q - q.prior < e_p - 1e-6:
             continue
