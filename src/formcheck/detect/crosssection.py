@@ -198,10 +198,11 @@ def choose(
         if abs(q[0].line.v0 - p.line.v0) > apart:
             runner, runner_v0, alt = q[1], q[0].line.v0, q
             break
+    # on the outline (``roles_tie``): its profiles stand on the table, where one can be set farther off
     far = (
         None
-        if prior_decided or score <= 0
-        else _beyond_rival(ev, p, edges_only[id(p)], (width, tol), w_used, outer, roles_tie)
+        if prior_decided or score <= 0 or not roles_tie
+        else _beyond_rival(ev, p, edges_only[id(p)], (width, tol), w_used, outer, reach, apart)
     )
     if far is not None:
         # the search is a prior as well: what lies beyond it is never chosen, and may not be outranked
@@ -224,9 +225,11 @@ def choose(
     return _section(scored[0], runner, runner_v0, alt)
 
 
-def _beyond_rival(ev: SideEvidence, p, e_p: float, width_tol: tuple, w_used, outer: float, roles_tie: bool):
-    """The first of ``ev.beyond()`` that explains a line the choice ``p`` rests on, on an outline's side
-    (``roles_tie``), and whose edges alone score at least ``e_p`` (``p``'s), or None.
+def _beyond_rival(ev: SideEvidence, p, e_p: float, width_tol: tuple, w_used, outer: float, reach: float, apart: float):
+    """The first of ``ev.beyond()`` that explains a line the choice ``p`` rests on, farther than
+    ``apart`` from it (the same edge found again is no other explanation), and whose edges alone
+    score at least ``e_p`` (``p``'s), or None; lines explain one another within ``reach`` (mm, as
+    :func:`choose`).
 
     The lines are on the top plane's band (:func:`_lines_of`). ``p`` rests on its inner top edge and
     its foot where they are seen, on its outer top edge (``w_used`` beyond, step ``outer``) only
@@ -236,9 +239,8 @@ def _beyond_rival(ev: SideEvidence, p, e_p: float, width_tol: tuple, w_used, out
     phantom's foot. A structure beyond the search that explains no line the side rests on (a fixed
     steel edge, whose foot may fall on the profile's outer edge) is no such rival: within the search
     it would be one (:func:`choose`), but the panel's placement has to be taken on trust somewhere."""
-    if not roles_tie or not ev.far:
+    if not ev.far:
         return None
-    reach = step_windows_mm(ev.samples.dv)[1]
     mine = _lines_of(p, None, ev.face_w, ev.min_contrast)
     if not mine and w_used is not None and np.isfinite(outer) and abs(outer) >= ev.min_contrast:
         mine = [p.line.v0 + w_used]
@@ -246,16 +248,14 @@ def _beyond_rival(ev: SideEvidence, p, e_p: float, width_tol: tuple, w_used, out
     width, tol = width_tol
     slack = reach + (max(tol, 0.5 * WIDTH_STEP * ev.samples.dv) + 1e-6 if width is not None else 0.0)
 
-    def may(v0: float) -> bool:
+    def may(v0: float) -> bool:  # its top edge, foot or (at any width when None) outer edge on one of mine
         return any(
             abs(v0 - m) <= reach
             or (ev.face_w > 0 and abs(v0 - ev.face_w - m) <= reach)
-            or width is None
-            or abs(v0 + width - m) <= slack
+            or (width is None or abs(v0 + width - m) <= slack)
             for m in mine
         )
 
-    apart = max(10.0, 1.8 * reach)  # as choose(): the same edge found again is no other explanation
     lines = [ln for ln in ev.far if abs(ln.v0 - p.line.v0) > apart and may(ln.v0)]
     for q in ev.beyond(width, tol, lines):
         s_q, w_q, o_q = q.score(*width_tol)
