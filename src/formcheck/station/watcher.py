@@ -105,14 +105,19 @@ class Watcher:
 
 
 def _move_unique(src: Path, folder: Path, reason: str | None = None) -> Path:
-    """Move a file into ``folder`` under its name, or ``name-1``, ``name-2``, ...: never over a file."""
+    """Move a file into ``folder`` under its name, or ``name-1``, ``name-2``, ...: never over a file.
+
+    A move is a hard link, then the unlink of the source. A watcher stopped between the two leaves
+    the file in both places, as one file: the next move of it only finishes that one (a copy of it
+    in the folder would be a duplicate)."""
     folder.mkdir(exist_ok=True)
     for k in range(10_000):
         dst = folder / (src.name if k == 0 else f"{src.stem}-{k}{src.suffix}")
         try:
             os.link(src, dst)
         except FileExistsError:
-            continue
+            if not os.path.samefile(src, dst):  # another file of that name
+                continue
         os.unlink(src)
         if reason is not None:
             write_durable(dst.with_name(dst.name + ".reason.txt"), (reason + "\n").encode())
