@@ -2,12 +2,15 @@
 
 from __future__ import annotations
 
+import cv2
 import numpy as np
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from formcheck.design import edge_height_mm
 from formcheck.detect.bands import Line, contour_bands
 from formcheck.detect.params import GuidedParams
-from formcheck.detect.subpixel import FineImage, fine_halfwidth_mm, fine_two_pass
+from formcheck.detect.subpixel import FineImage, central_differences, fine_halfwidth_mm, fine_two_pass
 from formcheck.imaging.transfer import resolve
 from formcheck.synth import Deviations, generate
 
@@ -78,3 +81,20 @@ def test_an_outer_edge_a_wrong_width_misses_is_found_in_the_wide_window(design, 
     gap = side._outer_off(img, band, sec, clean, z, gsd, (60.0 + off, 0.2, 4), p)
     assert gap is not None and abs(gap[0] - off) < 0.2, (gap, off)
     assert side._outer_off(img, band, sec, clean, z, gsd, (60.0, 0.2, 4), p) is None
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    h=st.integers(3, 40),
+    w=st.integers(3, 40),
+    seed=st.integers(0, 2**31 - 1),
+    scale=st.sampled_from([1e-3, 1.0, 255.0, 1e4]),
+)
+def test_central_differences_are_opencvs_central_difference_bit_for_bit(h, w, seed, scale):
+    """The gradient of a fine crop: what cv2.Sobel with a 1x3 kernel and scale 0.5 gives, with its
+    default border (0 on the first and last rows and columns), to the last bit."""
+    sm = (np.random.default_rng(seed).random((h, w)) * scale).astype(np.float32)
+    gx, gy = central_differences(sm)
+    assert gx.dtype == gy.dtype == np.float32
+    assert np.array_equal(gx, cv2.Sobel(sm, cv2.CV_32F, 1, 0, ksize=1, scale=0.5))
+    assert np.array_equal(gy, cv2.Sobel(sm, cv2.CV_32F, 0, 1, ksize=1, scale=0.5))

@@ -130,10 +130,14 @@ class Proposal:
 
         ``outer_weight`` is the outer edge's term less a penalty where the top face between the two
         top edges is not plain."""
-        sel = np.ones(len(self.widths), bool) if width is None else near_width(self.widths, width, tol, self.width_step)
-        if not sel.any():
+        ow = self.outer_weight
+        if width is None:
+            k = int(ow.argmax()) if len(ow) else -1
+        else:
+            idx = np.flatnonzero(near_width(self.widths, width, tol, self.width_step))
+            k = int(idx[ow[idx].argmax()]) if len(idx) else -1
+        if k < 0:
             return self.base + self.prior, None, float("nan")
-        k = np.flatnonzero(sel)[int(np.argmax(self.outer_weight[sel]))]
         return self.base + self.prior + float(self.outer_weight[k]), float(self.widths[k]), float(self.outer[k])
 
 
@@ -282,8 +286,15 @@ def _edge_terms(step: np.ndarray, agree: np.ndarray, min_contrast: float) -> np.
     """What a predicted edge adds to a proposal's score, element-wise: about 1 when it is there
     along the whole side, whatever its contrast (a glossy top may be barely brighter than its
     face), 0 when it is not."""
-    ok = np.isfinite(step) & (np.abs(np.nan_to_num(step)) >= min_contrast) & (agree >= 0.5)
-    return np.where(ok, agree * edge_weight(np.nan_to_num(step)), 0.0)
+    s0 = _nan0(step)
+    ok = np.isfinite(step) & (np.abs(s0) >= min_contrast) & (agree >= 0.5)
+    return np.where(ok, agree * edge_weight(s0), 0.0)
+
+
+def _nan0(x: np.ndarray) -> np.ndarray:
+    """``x`` with NaN as 0 (``np.nan_to_num`` for the steps, which are finite or NaN, at a tenth of
+    its overhead)."""
+    return np.where(np.isnan(x), 0.0, x)
 
 
 def edge_weight(step):
@@ -305,7 +316,8 @@ def _propose_all(
     a, b = step_windows_mm(dv)
     face_w = ev.face_w
     w_min = width_range[0]
-    B = np.array([(ln.at(top.u) - S.v[0]) / dv for ln in lines])  # (n_p, Nu) row of each line per column
+    v0, slope, u_c = (np.array([getattr(ln, k) for ln in lines])[:, None] for k in ("v0", "slope", "u_c"))
+    B = (v0 + slope * (top.u[None, :] - u_c) - S.v[0]) / dv  # (n_p, Nu) row of each line per column (Line.at)
     zero = np.zeros(1)
     # the inner top edge: the profile's top face beyond it, the inner face (or the table) before
     s_top, ag_top = top.steps(B, zero, a, min(b, face_w - a) if face_w > 0 else b, min(b, w_min - a))
@@ -334,13 +346,13 @@ def _propose_all(
     t_in = np.arange(3 * a, width_range[1], WIDTH_STEP * dv)
     t_in = t_in[t_in <= (widths.max() if len(widths) else 0.0) - 3 * a + 1e-9]
     s_in, _ = top.steps(B, t_in, dv, dv + 3.0, dv + 3.0)
-    run = np.maximum.accumulate(np.nan_to_num(np.abs(s_in)), axis=1)
+    run = np.maximum.accumulate(_nan0(np.abs(s_in)), axis=1)
     k_end = np.searchsorted(t_in, widths - 3 * a, side="right") - 1
     if len(t_in):
         inside = np.where(k_end[None, :] >= 0, run[:, np.clip(k_end, 0, len(t_in) - 1)], 0.0)
     else:  # a band too coarse to look inside a top face
         inside = np.zeros((len(lines), len(widths)))
-    ref = np.minimum(np.abs(np.nan_to_num(s_top))[:, None], np.abs(np.nan_to_num(s_o)))
+    ref = np.minimum(np.abs(_nan0(s_top))[:, None], np.abs(_nan0(s_o)))
     pen = np.where(inside > np.maximum(2 * min_contrast, 0.6 * ref), 1.0, 0.0)
     out = []
     for k, ln in enumerate(lines):

@@ -22,7 +22,15 @@ from .bands import Band, Line, coarse_step_mm
 from .linefit import robust_line
 from .params import GuidedParams
 
-__all__ = ["FineImage", "edge_points", "fine_halfwidth_mm", "fine_two_pass", "fit_ahead", "fit_problem"]
+__all__ = [
+    "FineImage",
+    "edge_points",
+    "central_differences",
+    "fine_halfwidth_mm",
+    "fine_two_pass",
+    "fit_ahead",
+    "fit_problem",
+]
 
 
 @dataclass(frozen=True)
@@ -137,9 +145,7 @@ def sample_gradient(
             ready(y1)
         crop = linearize(gray[y0:y1, x0:x1], tr)
         sm = cv2.GaussianBlur(crop, (0, 0), sigma_px)
-        gx = cv2.Sobel(sm, cv2.CV_32F, 1, 0, ksize=1, scale=0.5)  # central difference
-        gy = cv2.Sobel(sm, cv2.CV_32F, 0, 1, ksize=1, scale=0.5)
-        hit = (x0, y0, x1, y1, gx, gy)
+        hit = (x0, y0, x1, y1, *central_differences(sm))
         if crops is not None:
             crops.append(hit)
     cx, cy, _, _, gx, gy = hit
@@ -149,6 +155,21 @@ def sample_gradient(
     sx = cv2.remap(gx, mx, my, cv2.INTER_CUBIC, borderMode=cv2.BORDER_REPLICATE)
     sy = cv2.remap(gy, mx, my, cv2.INTER_CUBIC, borderMode=cv2.BORDER_REPLICATE)
     return sx, sy, inside
+
+
+def central_differences(sm: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``(gx, gy)``: half the difference of each pixel's two neighbours along x and along y, float32,
+    0 on the border rows and columns (what ``cv2.Sobel(sm, cv2.CV_32F, 1, 0, ksize=1, scale=0.5)``
+    and its y twin give with their default border, bit for bit: the halves are exact, and OpenCV
+    adds them in place of the filter engine, whose vertical pass is three times slower).
+    ``sm``: float32, shape (H, W), H and W at least 3."""
+    gx = np.empty_like(sm)
+    gy = np.empty_like(sm)
+    cv2.addWeighted(sm[:, 2:], 0.5, sm[:, :-2], -0.5, 0.0, dst=gx[:, 1:-1])
+    cv2.addWeighted(sm[2:], 0.5, sm[:-2], -0.5, 0.0, dst=gy[1:-1])
+    gx[:, 0] = gx[:, -1] = 0.0
+    gy[0] = gy[-1] = 0.0
+    return gx, gy
 
 
 def fine_two_pass(img: FineImage, band, z, gsd, line: Line, s: int, p: GuidedParams, wide: bool = False):

@@ -247,7 +247,7 @@ DEFAULT_SCENES = Path(__file__).resolve().parents[4] / "shared" / "scenes"
     type=click.Path(dir_okay=False),
     help="Markdown file to write.",
 )
-@click.option("--repeats", default=9, show_default=True, type=click.IntRange(1, 1000), help="Timed runs per figure.")
+@click.option("--repeats", default=25, show_default=True, type=click.IntRange(1, 1000), help="Timed runs per figure.")
 @click.option(
     "--accuracy-cases",
     default=120,
