@@ -124,12 +124,21 @@ class Proposal:
 
     prior: float = 0.0  # placement prior (<= 0): the panel stands near its design position
     width_step: float = 0.0  # the grid's step (mm; 0 for a grid of one): ``widths`` may hold a part of it
+    #: :meth:`score`'s results by ``(width, tol)`` (the pairing of opposite sides and the choice ask alike)
+    _scores: dict = field(default_factory=dict, repr=False, compare=False)
 
     def score(self, width: float | None, tol: float) -> tuple[float, float | None, float]:
         """(score, width used, outer step) with the width within ±tol of ``width`` (any when None).
 
         ``outer_weight`` is the outer edge's term less a penalty where the top face between the two
         top edges is not plain."""
+        key = (width, tol)
+        got = self._scores.get(key)
+        if got is None:
+            got = self._scores[key] = self._score(width, tol)
+        return got
+
+    def _score(self, width: float | None, tol: float) -> tuple[float, float | None, float]:
         ow = self.outer_weight
         if width is None:
             k = int(ow.argmax()) if len(ow) else -1
