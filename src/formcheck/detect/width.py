@@ -108,7 +108,7 @@ def fine_width(img, bands, sections, z, gsd, p):
     their spread) is left out. It carries a side whose inner top edge has no contrast from its
     outer top edge, and steadies the sides where both are seen."""
     clear = [(band, sec) for band, sec in zip(bands, sections) if _both_top_edges(sec, p)]
-    if len(clear) < 2:  # one side's width could be another edge's: it carries no other side
+    if len(clear) < 2:  # as below, before any fit is made
         return None
     got = [g for g in (_side_width(img, band, sec, z, gsd, p) for band, sec in clear) if g is not None]
     ws = [g[0] for g in got]
